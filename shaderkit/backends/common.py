@@ -1,0 +1,43 @@
+"""What every backend returns, and the line writer they share."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from shaderkit.diagnostics import Span
+
+
+@dataclass
+class Emitted:
+    """Emitted source text plus a source map: `source_map[i]` is the DSL span of line i + 1."""
+
+    text: str
+    source_map: list[Span | None] = field(default_factory=list)
+
+    def span_of_line(self, line: int) -> Span | None:
+        if 1 <= line <= len(self.source_map):
+            return self.source_map[line - 1]
+        return None
+
+
+class Writer:
+    """Indented line writer that records, for each line, the DSL span it came from."""
+
+    def __init__(self, indent: str = "    ") -> None:
+        self._lines: list[str] = []
+        self._spans: list[Span | None] = []
+        self._indent = indent
+        self.depth = 0
+
+    def line(self, text: str = "", span: Span | None = None) -> None:
+        self._lines.append(f"{self._indent * self.depth}{text}" if text else "")
+        self._spans.append(span)
+
+    def indent(self) -> None:
+        self.depth += 1
+
+    def dedent(self) -> None:
+        self.depth -= 1
+
+    def finish(self) -> Emitted:
+        return Emitted("\n".join(self._lines) + "\n", list(self._spans))
