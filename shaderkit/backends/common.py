@@ -41,3 +41,27 @@ class Writer:
 
     def finish(self) -> Emitted:
         return Emitted("\n".join(self._lines) + "\n", list(self._spans))
+
+
+def format_float(value: float) -> str:
+    """The shortest decimal that reads back as the same float32, always with a `.` or exponent.
+
+    IR float literals hold float32 values widened to Python floats (0.35 is 0.3499999940395355);
+    printing them through float32 gives `0.35` back.
+    """
+    import numpy as np
+
+    f = np.float32(value)
+    if f != 0 and not 1e-5 <= abs(f) < 1e7:
+        mantissa, exp = np.format_float_scientific(f, unique=True, trim="0").split("e")
+        if "." not in mantissa:
+            mantissa += ".0"
+        if mantissa.endswith("."):
+            mantissa += "0"
+        return f"{mantissa}e{int(exp)}"
+    text = np.format_float_positional(f, unique=True, trim="0")
+    if text.endswith("."):
+        text += "0"
+    if "." not in text:
+        text += ".0"
+    return text

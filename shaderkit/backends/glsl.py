@@ -1,0 +1,935 @@
+"""The GLSL backend: one shader per entry point, for `glsl330`, `glsl450` and `gles300`.
+
+A small writer over the IR; every dialect choice (type names, operator and built-in spellings,
+headers, capabilities, reserved words) lives in `targets/glsl.toml`. The output follows
+`docs/conventions.md`: the entry body becomes an ordinary function named after the entry and a
+thin `void main()` builds its input from the stage inputs, calls it and writes the outputs.
+User names are kept unless GLSL forbids them (see `glsl_identifier`).
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from collections.abc import Collection, Iterable, Iterator
+from dataclasses import dataclass, fields, is_dataclass
+from enum import Enum
+from functools import cache
+
+from shaderkit.backends.common import Emitted, Writer
+from shaderkit.diagnostics import NO_SPAN, Diagnostic, ShaderkitError, Span
+from shaderkit.ir import nodes as ir
+from shaderkit.ir.layout import layout
+from shaderkit.ir.types import (
+    INT,
+    Kind,
+    Matrix,
+    Scalar,
+    StructKind,
+    StructType,
+    Type,
+    Vector,
+    kind_of,
+)
+from shaderkit.targets import load_table
+
+__all__ = ["PROFILES", "emit_glsl", "emit_glsl_all", "glsl_identifier", "glsl_name"]
+
+PROFILES = ("glsl330", "glsl450", "gles300")
+
+# Precedence levels the table's binary operators sit between (C's, higher binds tighter).
+PRIMARY = 17  # calls, constructors, `.field`, `.xyz`, `[i]`, names, positive literals
+UNARY = 16
+TERNARY = 4
+LOWEST = 0
+
+_COMPONENTS = "xyzw"
+
+# ---------------------------------------------------------------------------------------------
+# The dialect table
+
+
+@dataclass(frozen=True)
+class Profile:
+    name: str
+    version: str
+    precision: tuple[str, ...]
+    compute: bool
+    binding_layout: bool  # layout(set = 0, binding = N) on blocks and samplers
+    varying_locations: bool  # layout(location = i) on varyings too
+    vertex_index: str
+    instance_index: str
+
+
+@dataclass(frozen=True, eq=False)
+class Dialect:
+    profile: Profile
+    types: dict[str, str]
+    binary: dict[str, tuple[str, int]]
+    vector_compare: dict[str, str]
+    unary: dict[str, str]
+    helpers: dict[str, str]
+    builtins: dict[str, str]
+    stage_builtins: dict[str, dict[str, tuple[str, str]]]
+    stage_outputs: dict[str, dict[str, str]]
+    keywords: frozenset[str]
+    functions: frozenset[str]
+    field_words: frozenset[str]
+
+
+@cache
+def dialect(profile: str) -> Dialect:
+    """The parsed table for one profile."""
+    if profile not in PROFILES:
+        raise ValueError(f"unknown GLSL profile {profile!r}; expected one of {', '.join(PROFILES)}")
+    t = load_table("glsl")
+    p = t["profiles"][profile]
+    prof = Profile(
+        name=profile,
+        version=p["version"],
+        precision=tuple(p["precision"]),
+        compute=p["compute"],
+        binding_layout=p["binding_layout"],
+        varying_locations=p["varying_locations"],
+        vertex_index=p["vertex_index"],
+        instance_index=p["instance_index"],
+    )
+    stage_builtins: dict[str, dict[str, tuple[str, str]]] = {}
+    for stage, table in t["stage_builtins"].items():
+        entries: dict[str, tuple[str, str]] = {}
+        for key, (var, ty) in table.items():
+            if var.startswith("@"):  # a per-profile spelling (gl_VertexID vs gl_VertexIndex)
+                var = p[var[1:]]
+            entries[key] = (var, ty)
+        stage_builtins[stage] = entries
+    return Dialect(
+        profile=prof,
+        types=dict(t["types"]),
+        binary={k: (v["op"], v["prec"]) for k, v in t["binary"].items()},
+        vector_compare=dict(t["vector_compare"]),
+        unary=dict(t["unary"]),
+        helpers=dict(t["helpers"]),
+        builtins=dict(t["builtins"]),
+        stage_builtins=stage_builtins,
+        stage_outputs={k: dict(v) for k, v in t["stage_outputs"].items()},
+        keywords=frozenset(t["reserved"]["keywords"]),
+        functions=frozenset(t["reserved"]["functions"]),
+        field_words=frozenset(t["reserved"]["fields"]),
+    )
+
+
+# ---------------------------------------------------------------------------------------------
+# Names
+
+_NON_IDENT = re.compile(r"[^A-Za-z0-9_]")
+_UNDERSCORES = re.compile(r"__+")
+
+
+def glsl_identifier(name: str, reserved: Collection[str] = ()) -> str:
+    """A user name made legal in GLSL, before uniquing: non-ASCII characters spelled `uXXXX`,
+    runs of underscores collapsed (`__` is reserved), a `gl_` prefix escaped as `_gl_`, and
+    `_` appended when the result is in `reserved`."""
+    s = _NON_IDENT.sub(lambda m: f"u{ord(m.group()):04x}", name)
+    s = _UNDERSCORES.sub("_", s)
+    if s.startswith("gl_"):
+        s = "_" + s
+    if s in reserved:
+        s += "_"
+    return s
+
+
+def glsl_name(name: str) -> str:
+    """How an interface name (attribute, uniform block or member, texture) is spelled in the
+    emitted GLSL when nothing else in the file claims it: the rule the runtime binds by."""
+    d = dialect("glsl450")
+    return glsl_identifier(name, d.keywords | d.functions | d.field_words)
+
+
+def _fresh(base: str, taken: set[str]) -> str:
+    cand, i = base, 1
+    while cand in taken:
+        cand = f"{base}{i}" if base.endswith("_") else f"{base}_{i}"
+        i += 1
+    taken.add(cand)
+    return cand
+
+
+def _assign(names: Iterable[str], reserved: Collection[str], taken: set[str]) -> dict[str, str]:
+    """Deterministic GLSL names for `names`, none in `taken` (which grows). Names that are already
+    legal and free are placed first, so a renamed one never steals a user's spelling."""
+    order = list(dict.fromkeys(names))
+    out: dict[str, str] = {}
+    for n in order:
+        if n not in taken and glsl_identifier(n, reserved) == n:
+            out[n] = n
+            taken.add(n)
+    for n in order:
+        if n not in out:
+            out[n] = _fresh(glsl_identifier(n, reserved), taken)
+    return out
+
+
+# ---------------------------------------------------------------------------------------------
+# IR walking
+
+
+def _span(s: Span | None) -> Span | None:
+    return None if s is None or s == NO_SPAN or s.line <= 0 else s
+
+
+def _children(e: ir.Expr) -> tuple[ir.Expr, ...]:
+    match e:
+        case ir.FieldAccess() | ir.Swizzle():
+            return (e.base,)
+        case ir.Index():
+            return (e.base, e.index)
+        case ir.Unary():
+            return (e.operand,)
+        case ir.Binary():
+            return (e.left, e.right)
+        case ir.Select():
+            return (e.cond, e.if_true, e.if_false)
+        case ir.Call() | ir.BuiltinCall() | ir.Construct():
+            return e.args
+        case ir.Convert():
+            return (e.operand,)
+    return ()
+
+
+def _walk_expr(e: ir.Expr) -> Iterator[ir.Expr]:
+    yield e
+    for c in _children(e):
+        yield from _walk_expr(c)
+
+
+def _walk_stmts(body: list[ir.Stmt]) -> Iterator[ir.Stmt]:
+    for s in body:
+        yield s
+        match s:
+            case ir.If():
+                yield from _walk_stmts(s.then)
+                yield from _walk_stmts(s.orelse)
+            case ir.ForRange() | ir.While():
+                yield from _walk_stmts(s.body)
+
+
+def _stmt_exprs(s: ir.Stmt) -> tuple[ir.Expr, ...]:
+    match s:
+        case ir.Declare():
+            return (s.value,) if s.value is not None else ()
+        case ir.Assign():
+            return (s.target, s.value)
+        case ir.If() | ir.While():
+            return (s.cond,)
+        case ir.ForRange():
+            return (s.start, s.stop)
+        case ir.Return():
+            return (s.value,) if s.value is not None else ()
+    return ()
+
+
+def _all_exprs(body: list[ir.Stmt]) -> Iterator[ir.Expr]:
+    for s in _walk_stmts(body):
+        for e in _stmt_exprs(s):
+            yield from _walk_expr(e)
+
+
+def _local_names(params: Iterable[str], body: list[ir.Stmt]) -> list[str]:
+    names = list(params)
+    for s in _walk_stmts(body):
+        if isinstance(s, ir.Declare):
+            names.append(s.name)
+        elif isinstance(s, ir.ForRange):
+            names.append(s.var)
+    for e in _all_exprs(body):
+        if isinstance(e, (ir.Local, ir.StageInput)):
+            names.append(e.name)
+    return names
+
+
+def _root_local(target: ir.Expr) -> str | None:
+    while isinstance(target, (ir.FieldAccess, ir.Swizzle, ir.Index)):
+        target = target.base
+    return target.name if isinstance(target, ir.Local) else None
+
+
+def _key(x: object) -> object:
+    """Structural identity ignoring spans (to spot `x = x + y` and write `x += y`)."""
+    if isinstance(x, Type | Enum):
+        return x
+    if is_dataclass(x):
+        return (type(x).__name__, *(_key(getattr(x, f.name)) for f in fields(x) if f.name != "span"))
+    if isinstance(x, tuple):
+        return tuple(_key(v) for v in x)
+    return (type(x).__name__, x)  # keep 1 and 1.0 and True apart
+
+
+def _is_matrix(t: Type) -> bool:
+    return isinstance(t, Matrix)
+
+
+# ---------------------------------------------------------------------------------------------
+# What one output needs
+
+
+@dataclass
+class _Reach:
+    structs: list[StructType]  # dependencies first
+    floor_helpers: list[tuple[str, Type]]  # ("floor_div" | "floor_mod", int type), emission order
+
+
+def _collect_struct(t: Type, seen: set[str], out: list[StructType]) -> None:
+    if isinstance(t, StructType) and t.name not in seen:
+        seen.add(t.name)
+        for f in t.fields:
+            _collect_struct(f.type, seen, out)
+        out.append(t)  # after its field types: dependencies first
+
+
+def _reach(program: ir.Program, entry: ir.EntryPoint) -> _Reach:
+    funcs = [program.function(n) for n in entry.functions]
+    bodies = [f.body for f in funcs] + [entry.body]
+    used: dict[str, StructType] = {}
+    helpers: set[tuple[str, Type]] = set()
+
+    def use(t: Type) -> None:
+        found: list[StructType] = []
+        _collect_struct(t, set(used), found)
+        for s in found:
+            used.setdefault(s.name, s)
+
+    for f in funcs:
+        use(f.return_type)
+        for p in f.params:
+            use(p.type)
+    if entry.input is not None:
+        use(entry.input.type)
+    use(entry.return_type)
+    for body in bodies:
+        for s in _walk_stmts(body):
+            if isinstance(s, ir.Declare):
+                use(s.type)
+        for e in _all_exprs(body):
+            use(e.type)
+            if (
+                isinstance(e, ir.Binary)
+                and e.op in (ir.BinaryOp.FLOOR_DIV, ir.BinaryOp.FLOOR_MOD)
+                and kind_of(e.type) is Kind.INT
+            ):
+                name = "floor_div" if e.op is ir.BinaryOp.FLOOR_DIV else "floor_mod"
+                helpers.add((name, e.type))
+                helpers.add((name, INT))  # vector overloads call the scalar one
+    # Program order (dependencies first), then any the program's list lacks. A uniform block's
+    # struct is never declared: the block itself is its type, and GLSL rejects both names.
+    order: list[StructType] = []
+    seen: set[str] = set()
+    for s in [*program.structs, *used.values()]:
+        if s.name in used:
+            _collect_struct(used[s.name], seen, order)
+    order = [s for s in order if s.kind is not StructKind.UNIFORMS]
+    floor = sorted(helpers, key=lambda h: (h[0], getattr(h[1], "size", 1)))
+    return _Reach(order, floor)
+
+
+# ---------------------------------------------------------------------------------------------
+# Global names of one output
+
+
+@dataclass
+class _Globals:
+    structs: dict[str, str]
+    fields: dict[str, dict[str, str]]  # struct (or uniform block type) name -> field -> GLSL
+    functions: dict[str, str]  # helpers and the entry function
+    blocks: dict[str, str]
+    instances: dict[str, str]  # uniform block name -> its instance variable
+    textures: dict[str, str]
+    io: dict[str, str]  # stage interface: "in:<field>", "out:<field>", "out_color", "out_data"...
+    helpers: dict[str, str]  # "floor_div" -> sk_floor_div
+
+    def visible(self) -> set[str]:
+        """Names a function body may refer to (the stage interface is only used by main)."""
+        return {
+            *self.structs.values(),
+            *self.functions.values(),
+            *self.blocks.values(),
+            *self.instances.values(),
+            *self.textures.values(),
+            *self.helpers.values(),
+        }
+
+    def all(self) -> set[str]:
+        return self.visible() | set(self.io.values())
+
+
+def _name_globals(
+    d: Dialect, program: ir.Program, entry: ir.EntryPoint, reach: _Reach, wrapper: dict[str, str]
+) -> _Globals:
+    module_reserved = d.keywords | d.functions
+    taken = set(module_reserved)
+    helpers = dict(d.helpers)
+    taken |= set(helpers.values())
+    io_fixed = dict(wrapper)  # generated interface names (out_color, out_data, OutData)
+    taken |= set(io_fixed.values())
+
+    # The stage interface names follow the user's fields and resources (engines bind by them).
+    io_user: list[tuple[str, str]] = []
+    if entry.input is not None and isinstance(entry.input.type, StructType):
+        for f in entry.input.type.fields:
+            if f.builtin is None:
+                prefix = "" if entry.stage is ir.Stage.VERTEX else "v_"
+                io_user.append((f"in:{f.name}", prefix + f.name))
+    if entry.stage is ir.Stage.VERTEX and isinstance(entry.return_type, StructType):
+        for f in entry.return_type.fields:
+            if f.builtin is None:
+                io_user.append((f"out:{f.name}", "v_" + f.name))
+    blocks = [program.uniform_block(n) for n in entry.uniforms]
+    textures = [program.texture(n) for n in entry.textures]
+    resource_names = (
+        [(f"block:{b.name}", b.name) for b in blocks]
+        + [(f"instance:{b.name}", b.instance) for b in blocks]
+        + [(f"texture:{t.name}", t.name) for t in textures]
+    )
+    pairs = io_user + resource_names
+    named = _assign([v for _, v in pairs], module_reserved, taken)
+    io = io_fixed | {k: named[v] for k, v in io_user}
+    res = {k: named[v] for k, v in resource_names}
+
+    structs = _assign([s.name for s in reach.structs], module_reserved, taken)
+    functions = _assign([*entry.functions, entry.name], module_reserved, taken)
+
+    field_reserved = d.keywords | d.field_words
+    field_maps: dict[str, dict[str, str]] = {}
+    for s in [*reach.structs, *(b.type for b in blocks)]:
+        field_maps[s.name] = _assign([f.name for f in s.fields], field_reserved, set(field_reserved))
+    return _Globals(
+        structs=structs,
+        fields=field_maps,
+        functions=functions,
+        blocks={b.name: res[f"block:{b.name}"] for b in blocks},
+        instances={b.name: res[f"instance:{b.name}"] for b in blocks},
+        textures={t.name: res[f"texture:{t.name}"] for t in textures},
+        io=io,
+        helpers=helpers,
+    )
+
+
+# ---------------------------------------------------------------------------------------------
+# Literals
+
+
+def _float_literal(v: float) -> str:
+    v = float(v)
+    if not math.isfinite(v):
+        raise ValueError(f"non-finite float literal {v!r} reached the GLSL backend")
+    s = repr(v)  # shortest text that round-trips the double; GLSL rounds it to float32
+    if "e" not in s and "." not in s:
+        s += ".0"
+    return s
+
+
+def _literal(lit: ir.Literal) -> tuple[str, int]:
+    k = kind_of(lit.type)
+    if k is Kind.BOOL:
+        return ("true" if lit.value else "false"), PRIMARY
+    if k is Kind.FLOAT:
+        s = _float_literal(float(lit.value))
+    elif k is Kind.UINT:
+        return f"{int(lit.value) & 0xFFFFFFFF}u", PRIMARY
+    elif k is Kind.INT:
+        v = (int(lit.value) + 2**31) % 2**32 - 2**31  # int arithmetic wraps at 32 bits
+        if v == -(2**31):
+            return "(-2147483647 - 1)", PRIMARY  # 2147483648 is not an int literal
+        s = str(v)
+    else:
+        raise ValueError(f"literal of type {lit.type} reached the GLSL backend")
+    return s, (UNARY if s.startswith("-") else PRIMARY)
+
+
+# ---------------------------------------------------------------------------------------------
+# Function bodies
+
+
+class _BodyWriter:
+    """Writes one function's statements and expressions with a fixed local-name map."""
+
+    def __init__(self, d: Dialect, g: _Globals, locals_: dict[str, str], w: Writer, taken: set[str]):
+        self.d = d
+        self.g = g
+        self.locals = locals_
+        self.w = w
+        self.taken = taken  # for names the writer invents (hoisted loop bounds)
+        self.called: set[str] = set()  # identifiers spelled as calls (a local must not hide them)
+
+    # -- types and values
+
+    def type(self, t: Type) -> str:
+        if isinstance(t, StructType):
+            return self.g.structs[t.name]
+        return self.d.types[t.name]
+
+    def zero(self, t: Type) -> str:
+        match t:
+            case Scalar(kind=Kind.FLOAT):
+                return "0.0"
+            case Scalar(kind=Kind.INT):
+                return "0"
+            case Scalar(kind=Kind.UINT):
+                return "0u"
+            case Scalar(kind=Kind.BOOL):
+                return "false"
+            case Vector() | Matrix():
+                comp = self.zero(Scalar(kind_of(t) or Kind.FLOAT))
+                return self.call(self.type(t), [comp])
+            case StructType():
+                return self.call(self.type(t), [self.zero(f.type) for f in t.fields])
+        raise ValueError(f"no zero value for {t}")
+
+    def call(self, name: str, args: Iterable[str]) -> str:
+        self.called.add(name)
+        return f"{name}({', '.join(args)})"
+
+    # -- expressions
+
+    def text(self, e: ir.Expr) -> str:
+        return self.expr(e)[0]
+
+    def operand(self, e: ir.Expr, min_prec: int) -> str:
+        s, p = self.expr(e)
+        return f"({s})" if p < min_prec else s
+
+    def splat(self, e: ir.Expr, to: Type) -> str:
+        """`e` widened to the vector type `to` when it is a scalar (for helpers and `mod`)."""
+        if isinstance(to, Vector) and isinstance(e.type, Scalar):
+            return self.call(self.type(to), [self.text(e)])
+        return self.text(e)
+
+    def expr(self, e: ir.Expr) -> tuple[str, int]:
+        match e:
+            case ir.Literal():
+                return _literal(e)
+            case ir.Local() | ir.StageInput():
+                return self.locals[e.name], PRIMARY
+            case ir.UniformRef():
+                return self.g.instances[e.block], PRIMARY
+            case ir.TextureRef():
+                return self.g.textures[e.name], PRIMARY
+            case ir.FieldAccess():
+                base_t = e.base.type
+                assert isinstance(base_t, StructType), f"field access on {base_t}"
+                return f"{self.operand(e.base, PRIMARY)}.{self.g.fields[base_t.name][e.field]}", PRIMARY
+            case ir.Swizzle():
+                comps = "".join(_COMPONENTS[i] for i in e.components)
+                return f"{self.operand(e.base, PRIMARY)}.{comps}", PRIMARY
+            case ir.Index():
+                return f"{self.operand(e.base, PRIMARY)}[{self.text(e.index)}]", PRIMARY
+            case ir.Unary():
+                return self.unary(e)
+            case ir.Binary():
+                return self.binary(e)
+            case ir.Select():
+                cond = self.operand(e.cond, TERNARY + 1)
+                a = self.operand(e.if_true, TERNARY)
+                b = self.operand(e.if_false, TERNARY)
+                return f"{cond} ? {a} : {b}", TERNARY
+            case ir.Call():
+                return self.call(self.g.functions[e.function], map(self.text, e.args)), PRIMARY
+            case ir.BuiltinCall():
+                return self.builtin(e), PRIMARY
+            case ir.Construct() | ir.Convert():
+                args = e.args if isinstance(e, ir.Construct) else (e.operand,)
+                return self.call(self.type(e.type), map(self.text, args)), PRIMARY
+        raise TypeError(f"not an IR expression: {e!r}")
+
+    def unary(self, e: ir.Unary) -> tuple[str, int]:
+        if e.op is ir.UnaryOp.NOT and isinstance(e.type, Vector):
+            return self.call("not", [self.text(e.operand)]), PRIMARY
+        x = self.operand(e.operand, UNARY)
+        if e.op is ir.UnaryOp.NEG and x.startswith("-"):
+            x = f"({x})"  # `--x` would be a decrement
+        return f"{self.d.unary[e.op.name]}{x}", UNARY
+
+    def binary(self, e: ir.Binary) -> tuple[str, int]:
+        op, kind = e.op, kind_of(e.left.type)
+        floor_op = op in (ir.BinaryOp.FLOOR_DIV, ir.BinaryOp.FLOOR_MOD)
+        if floor_op and kind is Kind.FLOAT:
+            if op is ir.BinaryOp.FLOOR_DIV:
+                quotient = ir.Binary(ir.BinaryOp.DIV, e.left, e.right, e.type)
+                return self.call("floor", [self.text(quotient)]), PRIMARY
+            return self.call("mod", [self.splat(e.left, e.type), self.text(e.right)]), PRIMARY
+        if floor_op and kind is Kind.INT:
+            name = self.g.helpers["floor_div" if op is ir.BinaryOp.FLOOR_DIV else "floor_mod"]
+            return self.call(name, [self.splat(e.left, e.type), self.splat(e.right, e.type)]), PRIMARY
+        if op is ir.BinaryOp.POW:
+            return self.call("pow", [self.text(e.left), self.text(e.right)]), PRIMARY
+        if op is ir.BinaryOp.MUL and _is_matrix(e.left.type) and _is_matrix(e.right.type):
+            # `*` on two GLSL matrices is the matrix product; the IR's MUL is component-wise.
+            return self.call("matrixCompMult", [self.text(e.left), self.text(e.right)]), PRIMARY
+        if op in ir.COMPARISONS and isinstance(e.type, Vector):
+            fn = self.d.vector_compare[op.name]
+            return self.call(fn, [self.text(e.left), self.text(e.right)]), PRIMARY
+        spelled, prec = self.d.binary[op.name]  # uint `//` and `%` are the plain operators
+        left = self.operand(e.left, prec)
+        right = self.operand(e.right, prec + 1)  # left-associative
+        return f"{left} {spelled} {right}", prec
+
+    def builtin(self, e: ir.BuiltinCall) -> str:
+        spelling = self.d.builtins.get(e.name)
+        if spelling is None:
+            raise ValueError(f"built-in {e.name!r} has no GLSL spelling in targets/glsl.toml")
+        args = [self.text(a) for a in e.args]
+        if "{" not in spelling:
+            return self.call(spelling, args)
+        self.called.update(re.findall(r"([A-Za-z_]\w*)\(", spelling))
+        return spelling.format(*args)
+
+    def compound(self, s: ir.Assign) -> str | None:
+        """`x = x op y` as `x op= y` when `op` is a plain GLSL infix operator."""
+        v = s.value
+        if not isinstance(v, ir.Binary) or _key(v.left) != _key(s.target) or v.type != s.target.type:
+            return None
+        if v.op in (ir.BinaryOp.FLOOR_DIV, ir.BinaryOp.FLOOR_MOD) and kind_of(v.left.type) is not Kind.UINT:
+            return None
+        if v.op in ir.COMPARISONS or v.op in (ir.BinaryOp.POW, ir.BinaryOp.AND, ir.BinaryOp.OR):
+            return None
+        if v.op is ir.BinaryOp.MUL and _is_matrix(v.left.type) and _is_matrix(v.right.type):
+            return None
+        spelled = self.d.binary[v.op.name][0]
+        return f"{self.text(s.target)} {spelled}= {self.text(v.right)};"
+
+    # -- statements
+
+    def block(self, body: list[ir.Stmt]) -> None:
+        self.w.indent()
+        for s in body:
+            self.stmt(s)
+        self.w.dedent()
+
+    def stmt(self, s: ir.Stmt) -> None:
+        sp = _span(s.span)
+        match s:
+            case ir.Declare():
+                value = self.text(s.value) if s.value is not None else self.zero(s.type)
+                self.w.line(f"{self.type(s.type)} {self.locals[s.name]} = {value};", sp)
+            case ir.Assign():
+                line = self.compound(s) or f"{self.text(s.target)} = {self.text(s.value)};"
+                self.w.line(line, sp)
+            case ir.If():
+                self.if_chain(s)
+            case ir.ForRange():
+                self.for_range(s)
+            case ir.While():
+                self.w.line(f"while ({self.text(s.cond)}) {{", sp)
+                self.block(s.body)
+                self.w.line("}", sp)
+            case ir.Break():
+                self.w.line("break;", sp)
+            case ir.Continue():
+                self.w.line("continue;", sp)
+            case ir.Return():
+                self.w.line("return;" if s.value is None else f"return {self.text(s.value)};", sp)
+            case ir.Discard():
+                self.w.line("discard;", sp)
+            case _:
+                raise TypeError(f"not an IR statement: {s!r}")
+
+    def if_chain(self, s: ir.If) -> None:
+        self.w.line(f"if ({self.text(s.cond)}) {{", _span(s.span))
+        self.block(s.then)
+        while len(s.orelse) == 1 and isinstance(s.orelse[0], ir.If):  # elif
+            s = s.orelse[0]
+            self.w.line(f"}} else if ({self.text(s.cond)}) {{", _span(s.span))
+            self.block(s.then)
+        if s.orelse:
+            self.w.line("} else {", _span(s.span))
+            self.block(s.orelse)
+        self.w.line("}", _span(s.span))
+
+    def for_range(self, s: ir.ForRange) -> None:
+        sp = _span(s.span)
+        var = self.locals[s.var]
+        stop = self.text(s.stop)
+        if not self.stable(s.stop, s.body):
+            # Python evaluates range()'s bound once; GLSL re-tests the condition every pass.
+            bound = _fresh(f"{var}_end", self.taken)
+            self.w.line(f"int {bound} = {stop};", sp)
+            stop = bound
+        cmp, step = ("<", f"+= {s.step}") if s.step > 0 else (">", f"-= {-s.step}")
+        start = self.text(s.start)
+        self.w.line(f"for (int {var} = {start}; {var} {cmp} {stop}; {var} {step}) {{", sp)
+        self.block(s.body)
+        self.w.line("}", sp)
+
+    def stable(self, e: ir.Expr, body: list[ir.Stmt]) -> bool:
+        """Whether re-evaluating `e` each iteration gives the same value: a literal, a uniform,
+        or a local the loop never assigns."""
+        if isinstance(e, ir.Literal):
+            return True
+        if isinstance(e, ir.Local):
+            assigned = {_root_local(a.target) for a in _walk_stmts(body) if isinstance(a, ir.Assign)}
+            return e.name not in assigned
+        if isinstance(e, ir.FieldAccess | ir.Swizzle):
+            return self.stable(e.base, body)
+        return isinstance(e, ir.UniformRef)
+
+
+# ---------------------------------------------------------------------------------------------
+# The file
+
+
+@dataclass
+class _Fn:
+    name: str  # GLSL name
+    ret: Type
+    params: list[tuple[str, Type]]  # IR names
+    body: list[ir.Stmt]
+    span: Span | None
+
+
+class _GlslWriter:
+    def __init__(self, program: ir.Program, entry: ir.EntryPoint, d: Dialect):
+        self.p = program
+        self.e = entry
+        self.d = d
+        self.reach = _reach(program, entry)
+        wrapper = {"out_color": "out_color"} if entry.stage is ir.Stage.FRAGMENT else {}
+        if entry.stage is ir.Stage.COMPUTE:
+            wrapper = {"out_data": "out_data", "OutData": "OutData"}
+        self.g = _name_globals(d, program, entry, self.reach, wrapper)
+        self.w = Writer()
+
+    def type(self, t: Type) -> str:
+        return self.g.structs[t.name] if isinstance(t, StructType) else self.d.types[t.name]
+
+    def emit(self) -> Emitted:
+        w, d = self.w, self.d
+        w.line(d.profile.version)
+        for line in d.profile.precision:
+            w.line(line)
+        if self.e.stage is ir.Stage.COMPUTE:
+            x, y, z = self.e.workgroup_size
+            sizes = f"local_size_x = {x}, local_size_y = {y}, local_size_z = {z}"
+            w.line(f"layout({sizes}) in;", _span(self.e.span))
+        for s in self.reach.structs:
+            self.struct(s)
+        self.resources()
+        self.interface()
+        for kind, t in self.reach.floor_helpers:
+            self.floor_helper(kind, t)
+        for name in self.e.functions:
+            f = self.p.function(name)
+            params = [(p.name, p.type) for p in f.params]
+            self.function(_Fn(self.g.functions[name], f.return_type, params, f.body, _span(f.span)))
+        params = [] if self.e.input is None else [(self.e.input.name, self.e.input.type)]
+        name = self.g.functions[self.e.name]
+        self.function(_Fn(name, self.e.return_type, params, self.e.body, _span(self.e.span)))
+        self.main()
+        return w.finish()
+
+    # -- declarations
+
+    def struct(self, s: StructType) -> None:
+        # StructType carries no span, so struct lines map to no user code.
+        self.w.line()
+        self.w.line(f"struct {self.g.structs[s.name]} {{")
+        self.w.indent()
+        for f in s.fields:
+            self.w.line(f"{self.type(f.type)} {self.g.fields[s.name][f.name]};")
+        self.w.dedent()
+        self.w.line("};")
+
+    def resources(self) -> None:
+        prof = self.d.profile
+        for name in self.e.uniforms:
+            b = self.p.uniform_block(name)
+            offsets, _ = layout([f.type for f in b.fields], "std140")
+            if offsets != [f.std140_offset for f in b.fields]:
+                raise ValueError(f"uniform block {b.name}: IR std140 offsets disagree with GLSL's std140")
+            qual = f"std140, set = 0, binding = {b.binding}" if prof.binding_layout else "std140"
+            sp = _span(b.span)
+            self.w.line()
+            self.w.line(f"layout({qual}) uniform {self.g.blocks[b.name]} {{", sp)
+            self.w.indent()
+            fmap = self.g.fields[b.type.name]
+            for f in b.fields:
+                self.w.line(f"{self.type(f.type)} {fmap[f.name]};", _span(f.span) or sp)
+            self.w.dedent()
+            self.w.line(f"}} {self.g.instances[b.name]};", sp)
+        if self.e.textures:
+            self.w.line()
+        for name in self.e.textures:
+            t = self.p.texture(name)
+            qual = f"layout(set = 0, binding = {t.vk_binding}) " if prof.binding_layout else ""
+            self.w.line(f"{qual}uniform sampler2D {self.g.textures[t.name]};", _span(t.span))
+
+    def interface(self) -> None:
+        """Stage inputs and outputs (declarations only; `main` reads and writes them)."""
+        stage, prof, lines = self.e.stage, self.d.profile, []
+        inp = self.e.input.type if self.e.input is not None else None
+        if stage is ir.Stage.VERTEX and isinstance(inp, StructType):
+            for i, f in enumerate(inp.fields):
+                if f.builtin is None:
+                    name = self.g.io["in:" + f.name]
+                    lines.append(f"layout(location = {i}) in {self.type(f.type)} {name};")
+        if stage is ir.Stage.FRAGMENT and isinstance(inp, StructType):
+            lines += self.varyings(inp, "in", "in:")
+        if stage is ir.Stage.VERTEX and isinstance(self.e.return_type, StructType):
+            lines += self.varyings(self.e.return_type, "out", "out:")
+        if stage is ir.Stage.FRAGMENT:
+            lines.append(f"layout(location = 0) out vec4 {self.g.io['out_color']};")
+        if stage is ir.Stage.COMPUTE:
+            binding = len(self.p.uniforms) + len(self.p.textures)  # the next free one
+            qual = f"std430, set = 0, binding = {binding}" if prof.binding_layout else "std430"
+            lines += [
+                f"layout({qual}) buffer {self.g.io['OutData']} {{",
+                f"    {self.type(self.e.return_type)} data[];",
+                f"}} {self.g.io['out_data']};",
+            ]
+        if lines:
+            self.w.line()
+        for line in lines:
+            self.w.line(line)
+
+    def varyings(self, s: StructType, storage: str, key: str) -> list[str]:
+        out, loc = [], 0
+        for f in s.fields:
+            if f.builtin is not None:
+                continue
+            k = kind_of(f.type)
+            if k is Kind.BOOL or not isinstance(f.type, Scalar | Vector | Matrix):
+                raise ValueError(f"varying {s.name}.{f.name}: {f.type} can not cross a stage boundary")
+            qual = f"layout(location = {loc}) " if self.d.profile.varying_locations else ""
+            interp = "flat " if k in (Kind.INT, Kind.UINT) else ""  # integers are never interpolated
+            out.append(f"{qual}{interp}{storage} {self.type(f.type)} {self.g.io[key + f.name]};")
+            loc += 1 if not isinstance(f.type, Matrix) else f.type.size
+        return out
+
+    def floor_helper(self, kind: str, t: Type) -> None:
+        name, ty = self.g.helpers[kind], self.type(t)
+        w = self.w
+        w.line()
+        w.line(f"{ty} {name}({ty} a, {ty} b) {{")
+        w.indent()
+        if isinstance(t, Vector):
+            comps = ", ".join(f"{name}(a.{c}, b.{c})" for c in _COMPONENTS[: t.size])
+            w.line(f"return {ty}({comps});")
+        elif kind == "floor_div":
+            w.line("int q = a / b;  // GLSL truncates toward zero; Python floors")
+            w.line("int r = a - q * b;")
+            w.line("return (r != 0 && (r < 0) != (b < 0)) ? q - 1 : q;")
+        else:
+            w.line("int r = a - a / b * b;  // GLSL's % is undefined for negative operands")
+            w.line("return (r != 0 && (r < 0) != (b < 0)) ? r + b : r;")
+        w.dedent()
+        w.line("}")
+
+    # -- functions
+
+    def function(self, fn: _Fn) -> None:
+        # A first, throwaway pass finds which GLSL functions the body calls, so that no local is
+        # named after one of them (a GLSL local hides a function of the same name).
+        visible = self.g.visible()
+        names = _local_names([n for n, _ in fn.params], fn.body)
+        dry = _BodyWriter(self.d, self.g, {n: n for n in names}, Writer(), set(names))
+        for s in fn.body:
+            dry.stmt(s)
+        reserved = self.d.keywords | dry.called
+        taken = set(reserved) | visible
+        locals_ = _assign(names, reserved, taken)
+        body = _BodyWriter(self.d, self.g, locals_, self.w, taken)
+        params = ", ".join(f"{self.type(t)} {locals_[n]}" for n, t in fn.params)
+        self.w.line()
+        self.w.line(f"{self.type(fn.ret)} {fn.name}({params}) {{", fn.span)
+        body.block(fn.body)
+        self.w.line("}", fn.span)
+
+    def main(self) -> None:
+        stage, e, w, g = self.e.stage, self.e, self.w, self.g
+        taken = set(self.d.keywords | self.d.functions) | g.all()
+        entry_fn = g.functions[e.name]
+        arg = self.stage_input()
+        call = f"{entry_fn}({arg})" if arg is not None else f"{entry_fn}()"
+        w.line()
+        w.line("void main() {")
+        w.indent()
+        if stage is ir.Stage.FRAGMENT:
+            w.line(f"{g.io['out_color']} = {call};")
+        elif stage is ir.Stage.VERTEX:
+            ret = e.return_type
+            if isinstance(ret, StructType):
+                out = _fresh("result", taken)
+                w.line(f"{self.type(ret)} {out} = {call};")
+                fmap = g.fields[ret.name]
+                for f in ret.fields:
+                    if f.builtin is None:
+                        target = g.io["out:" + f.name]
+                    else:
+                        target = self.d.stage_outputs["vertex"].get(f.builtin, "")
+                        if not target:
+                            raise ValueError(f"vertex output built-in {f.builtin!r} is not supported")
+                    w.line(f"{target} = {out}.{fmap[f.name]};")
+            else:
+                w.line(f"{call};")
+        else:
+            size, gid = _fresh("size", taken), _fresh("gid", taken)
+            w.line(f"uvec3 {size} = gl_NumWorkGroups * gl_WorkGroupSize;")
+            w.line(f"uvec3 {gid} = gl_GlobalInvocationID;")
+            index = f"{gid}.x + {gid}.y * {size}.x + {gid}.z * {size}.x * {size}.y"
+            w.line(f"{g.io['out_data']}.data[{index}] = {call};")
+        w.dedent()
+        w.line("}")
+
+    def stage_input(self) -> str | None:
+        """The constructor of the entry's input struct from the stage's inputs."""
+        if self.e.input is None:
+            return None
+        t = self.e.input.type
+        if not isinstance(t, StructType):
+            raise ValueError(f"entry {self.e.name}: stage input of type {t} is not a struct")
+        builtins = self.d.stage_builtins[self.e.stage.value]
+        args = []
+        for f in t.fields:
+            if f.builtin is None:
+                args.append(self.g.io["in:" + f.name])
+                continue
+            if f.builtin not in builtins:
+                raise ValueError(f"built-in {f.builtin!r} is not a {self.e.stage.value} input in GLSL")
+            var, var_type = builtins[f.builtin]
+            # convert where the language's type differs (gl_VertexID is an int, say)
+            args.append(var if self.type(f.type) == var_type else f"{self.type(f.type)}({var})")
+        return f"{self.type(t)}({', '.join(args)})"
+
+
+# ---------------------------------------------------------------------------------------------
+# Entry points
+
+
+def emit_glsl(program: ir.Program, entry: str, profile: str) -> Emitted:
+    """GLSL for one entry point of `program` under `profile` (`glsl330`, `glsl450`, `gles300`).
+
+    Raises `ShaderkitError` (`E090`) for a compute entry on a profile without compute shaders.
+    """
+    d = dialect(profile)
+    ep = program.entry(entry)
+    if ep.stage is ir.Stage.COMPUTE and not d.profile.compute:
+        raise ShaderkitError(
+            [
+                Diagnostic(
+                    "E090",
+                    f"compute entry point '{ep.name}' can not be compiled for {profile}: "
+                    f"{profile} has no compute shaders",
+                    ep.span,
+                    hint="compile compute entry points for glsl450 or wgsl",
+                )
+            ]
+        )
+    return _GlslWriter(program, ep, d).emit()
+
+
+def emit_glsl_all(program: ir.Program, profile: str) -> dict[str, Emitted]:
+    """Every entry point the profile can compile, by entry name (compute skipped where absent)."""
+    d = dialect(profile)
+    return {
+        e.name: emit_glsl(program, e.name, profile)
+        for e in program.entry_points
+        if e.stage is not ir.Stage.COMPUTE or d.profile.compute
+    }
