@@ -1,0 +1,113 @@
+"""The Python API: `shaderkit.load(path) -> Effect`."""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass
+from pathlib import Path
+
+from shaderkit.compiler import check_program, load_modules, option_decls
+from shaderkit.diagnostics import Diagnostic, ShaderkitError, Span
+from shaderkit.emit import ALL_TARGETS, GLSL_TARGETS, Output, emit_target
+from shaderkit.ir.nodes import Program
+from shaderkit.reflect import reflect
+
+
+@dataclass(frozen=True)
+class EntryPointInfo:
+    name: str
+    stage: str
+
+
+def option_space(decls) -> list[dict[str, object]]:
+    """Every combination of option values: bools take both, `choices` each choice, others the default."""
+    names = list(decls)
+    values = []
+    for n in names:
+        d = decls[n]
+        if d.choices is not None:
+            values.append(list(d.choices))
+        elif isinstance(d.default, bool):
+            values.append([False, True])
+        else:
+            values.append([d.default])
+    return [dict(zip(names, combo, strict=True)) for combo in itertools.product(*values)]
+
+
+class Effect:
+    """One effect compiled for one set of option values (one variant)."""
+
+    def __init__(self, text: str, path: str, options: dict[str, object] | None = None,
+                 include: list[str] | None = None):
+        self.path = path
+        self.include = list(include or [])
+        self.modules = load_modules(text, path, self.include)
+        self.program: Program = check_program(self.modules, options)
+        self.options = dict(self.program.options)
+        self._outputs: dict[str, list[Output]] = {}
+
+    @property
+    def name(self) -> str:
+        return self.program.effect
+
+    @property
+    def entry_points(self) -> list[EntryPointInfo]:
+        return [EntryPointInfo(e.name, e.stage.value) for e in self.program.entry_points]
+
+    @property
+    def reflection(self) -> dict:
+        return reflect(self.program)
+
+    def option_space(self) -> list[dict[str, object]]:
+        return option_space(option_decls(self.modules))
+
+    def variant(self, **options: object) -> Effect:
+        """The same effect with some options changed."""
+        merged = {**self.options, **options}
+        e = Effect.__new__(Effect)
+        e.path, e.include, e.modules = self.path, self.include, self.modules
+        e.program = check_program(self.modules, merged)
+        e.options = dict(e.program.options)
+        e._outputs = {}
+        return e
+
+    def outputs(self, target: str) -> list[Output]:
+        if target not in ALL_TARGETS:
+            raise ShaderkitError([Diagnostic("E003", f"unknown target `{target}`", Span(self.path, 0, 0, 0, 0))])
+        if target not in self._outputs:
+            self._outputs[target] = emit_target(self.program, target)
+        return self._outputs[target]
+
+    def compile(self, target: str, entry: str | None = None) -> str:
+        """Source text for `target`. GLSL is one stage per entry point: name `entry` when the
+        effect has more than one."""
+        outs = self.outputs(target)
+        if target in GLSL_TARGETS:
+            names = [o.entry for o in outs]
+            if entry is None:
+                if len(outs) != 1:
+                    raise ValueError(f"{self.name} has entry points {names}: pass entry=...")
+                return outs[0].emitted.text
+            for o in outs:
+                if o.entry == entry:
+                    return o.emitted.text
+            raise KeyError(f"no entry point {entry!r} for {target} (entry points: {names})")
+        return outs[0].emitted.text
+
+    def numpy_source(self) -> str:
+        return self.compile("numpy")
+
+
+def load(path: str | Path, options: dict[str, object] | None = None, include: list[str] | None = None) -> Effect:
+    """Compile the effect at `path`; user mistakes raise `ShaderkitError` with every diagnostic."""
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as e:
+        raise ShaderkitError([Diagnostic("E004", f"cannot read `{p}`: {e}", Span(str(p), 0, 0, 0, 0))]) from None
+    return Effect(text, str(p), options, include)
+
+
+def load_source(text: str, path: str = "effect.py", options: dict[str, object] | None = None,
+                include: list[str] | None = None) -> Effect:
+    return Effect(text, path, options, include)

@@ -1,0 +1,72 @@
+"""Which backend makes which files: targets, output names, and the compute-stage capability."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from shaderkit.backends.common import Emitted
+from shaderkit.ir.nodes import EntryPoint, Program, Stage
+
+GLSL_TARGETS = ("glsl330", "glsl450", "gles300")
+TEXT_TARGETS = (*GLSL_TARGETS, "wgsl")
+ALL_TARGETS = (*TEXT_TARGETS, "numpy")
+
+
+@dataclass
+class Output:
+    target: str
+    filename: str  # relative to the output folder
+    emitted: Emitted
+    entry: str | None = None  # None for a module holding every entry point (WGSL, NumPy)
+    stage: str | None = None
+
+    def to_json(self) -> dict:
+        return {"target": self.target, "file": self.filename, "entry": self.entry, "stage": self.stage}
+
+
+def supports(target: str, entry: EntryPoint) -> bool:
+    """glsl330 and gles300 have no compute stage."""
+    return not (entry.stage is Stage.COMPUTE and target in ("glsl330", "gles300"))
+
+
+def emit_target(program: Program, target: str) -> list[Output]:
+    """Every file `target` makes for `program` (one variant)."""
+    if target in GLSL_TARGETS:
+        from shaderkit.backends.glsl import emit_glsl
+
+        return [
+            Output(target, f"{program.effect}.{e.name}.{target}.{e.stage.extension}", emit_glsl(program, e.name, target),
+                   e.name, e.stage.value)
+            for e in program.entry_points
+            if supports(target, e)
+        ]
+    if target == "wgsl":
+        from shaderkit.backends.wgsl import emit_wgsl
+
+        return [Output(target, f"{program.effect}.wgsl", emit_wgsl(program))]
+    if target == "numpy":
+        from shaderkit.backends.numpy import emit_numpy
+
+        return [Output(target, f"{program.effect}.numpy.py", emit_numpy(program))]
+    raise ValueError(f"unknown target {target!r}")
+
+
+def parse_targets(spec: str) -> list[str]:
+    """`glsl330,wgsl` or `all` -> target names; ValueError names an unknown one."""
+    names = [t.strip() for t in spec.split(",") if t.strip()]
+    out: list[str] = []
+    for n in names:
+        if n == "all":
+            out.extend(t for t in TEXT_TARGETS if t not in out)
+            continue
+        if n not in ALL_TARGETS:
+            import difflib
+
+            close = difflib.get_close_matches(n, ALL_TARGETS, n=1)
+            hint = f" (did you mean {close[0]}?)" if close else ""
+            raise ValueError(f"unknown target `{n}`{hint}; targets: {', '.join(ALL_TARGETS)}, all")
+        if n not in out:
+            out.append(n)
+    if not out:
+        raise ValueError("no target given")
+    return out
