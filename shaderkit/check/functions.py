@@ -764,6 +764,10 @@ class _Scan:
             self.order += 1
             self.refs.setdefault(e.id, []).append(_Ref(self.order, path, i, write, stmt))
             return
+        if write and isinstance(e, ast.Tuple):
+            for el in e.elts:
+                self._names(el, path, i, True, stmt)
+            return
         if write and isinstance(e, (ast.Attribute, ast.Subscript)):
             # `v.x = 1` reads and writes v; it can't be the declaring assignment
             self._names(e.value, path, i, False, stmt)
@@ -847,6 +851,8 @@ class FunctionChecker(ExprContext):
         self.entry_input = entry_input
         self.local_taken: set[str] = set()
         self._decl_points: dict[tuple, list[tuple[str, bool]]] = {}
+        self.had_errors = False  # a statement was dropped: don't also claim a missing return
+        self.quiet_unknown = False
 
     # ---- names ----
     def local_names(self) -> set[str]:
@@ -881,6 +887,8 @@ class FunctionChecker(ExprContext):
         sym = self.c.lookup(self.mod, e.id)
         if isinstance(sym, TextureSym):
             self.use_texture(sym.name)
+        if sym is None and self.quiet_unknown:
+            raise _Bail
         return self.symbol_value(sym, e)
 
     pending_loop_vars: set[str] = set()
@@ -980,10 +988,12 @@ class FunctionChecker(ExprContext):
             if not any(r.write for r in refs):
                 continue
             if name in scan.loop_vars:
-                first_write = next(r for r in refs if r.write)
-                self.err("E059", f"`{name}` is both a loop variable and assigned elsewhere", first_write.stmt.span,
-                         "use another name for one of them")
-                continue
+                loops = scan.loop_vars[name]
+                outside = [r for r in refs if r.write and not any(r.path[:len(lp)] == lp for lp in loops)]
+                if outside:
+                    self.err("E059", f"`{name}` is both a loop variable and assigned elsewhere", outside[0].stmt.span,
+                             "use another name for one of them")
+                continue  # writes inside its loop are reported by the assignment itself
             first = min(refs, key=lambda r: r.order)
             if not first.write:
                 # read before any assignment in program order: Python's UnboundLocalError
@@ -1029,9 +1039,11 @@ class FunctionChecker(ExprContext):
         try:
             return getattr(self, "s_" + type(s).__name__)(s, path, i)
         except _Bail:
+            self.had_errors = True
             return []
         except F.FoldError as fe:
             self.err("E060", str(fe), s.span)
+            self.had_errors = True
             return []
 
     def s_Pass(self, s, path, i):
@@ -1061,6 +1073,7 @@ class FunctionChecker(ExprContext):
         return []
 
     def s_UnsupportedStmt(self, s: ast.UnsupportedStmt, path, i):
+        self.quiet_unknown = True  # names it would have bound are unknown now; one error is enough
         self.bail("E002", f"{s.construct} is not supported in effects", s.span, s.hint)
 
     def s_FunctionDef(self, s: ast.FunctionDef, path, i):
@@ -1179,8 +1192,9 @@ class FunctionChecker(ExprContext):
             value = self.check(s.value)
         except _Bail:
             for t in s.targets:
-                if isinstance(t, ast.Name) and t.id in self.vars:
-                    self.vars[t.id].poisoned = True
+                for n in (t.elts if isinstance(t, ast.Tuple) else [t]):
+                    if isinstance(n, ast.Name) and n.id in self.vars:
+                        self.vars[n.id].poisoned = True
             raise
         out: list[ir.Stmt] = []
         for t in reversed(s.targets):
@@ -1242,7 +1256,10 @@ class FunctionChecker(ExprContext):
                 var.type = value.type
                 self.use_struct(value.type)
             value_span = s.value.span if getattr(s, "value", None) is not None else t.span
-            value = self._coerce(value, var.type, value_span, f"`{t.id}` (a `{var.type}`)")
+            if value.type != var.type and not (_is_int_literal(value) and self._adapt_literal(value, var.type)):
+                self.bail("E067", f"`{t.id}` is a `{var.type}`; it can't be assigned a `{value.type}`", value_span,
+                          "a variable keeps the type of its first assignment: use a new name")
+            value = self._coerce(value, var.type, value_span, f"`{t.id}`")
             d = var.declare
             if var.direct and d is not None and isinstance(d.type, VoidType) and self._is_plain_assign(s, t.id):
                 d.type, d.value, d.span = var.type, value, s.span
@@ -1263,6 +1280,9 @@ class FunctionChecker(ExprContext):
             if var.readonly == "stage":
                 self.bail("E068", f"the stage input `{t.id}` is read-only", t.span,
                           f"copy it first: `w = {t.id}`")
+            if var.readonly == "binding":
+                self.bail("E068", f"uniforms are read-only: `{t.id}` can't be assigned", t.span,
+                          "copy the value into a local first")
             if var.readonly is not None:
                 self.bail("E068", f"`{t.id}` is read-only", t.span)
             return ir.Local(var.name, var.type, t.span)  # type: ignore[arg-type]
@@ -1323,7 +1343,8 @@ def _drop_dead(stmts: list[ir.Stmt]) -> list[ir.Stmt]:
 
 def _finish_body(fc: FunctionChecker, body: list[ir.Stmt], name: str, span: Span, errors_before: int) -> list[ir.Stmt]:
     body = _drop_dead(body)
-    clean = len(fc.c.sink.items) == errors_before  # a dropped, broken statement may have been the return
+    # a dropped, broken statement may have been the return
+    clean = len(fc.c.sink.items) == errors_before and not fc.had_errors
     if clean and not isinstance(fc.return_type, VoidType) and not _terminates(body):
         fc.err("E070", f"`{name}` can reach its end without returning a `{fc.return_type}`", span,
                "add a `return` at the end")

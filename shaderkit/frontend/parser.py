@@ -343,7 +343,7 @@ class _Builder(Transformer):
 
     @v_args(meta=True)
     def power(self, meta, c):
-        base, exp = c
+        base, _, exp = c
         op_span = Span(self.path, base.span.end_line, base.span.end_col, exp.span.line, exp.span.col)
         return ast.BinOp("**", base, exp, self._span(meta, c), op_span)
 
