@@ -47,21 +47,21 @@ def format_float(value: float) -> str:
     """The shortest decimal that reads back as the same float32, always with a `.` or exponent.
 
     IR float literals hold float32 values widened to Python floats (0.35 is 0.3499999940395355);
-    printing them through float32 gives `0.35` back.
+    printing them through float32 gives `0.35` back. Pure Python: no NumPy import at compile time.
     """
-    import numpy as np
+    from shaderkit.check.fold import f32
 
-    f = np.float32(value)
-    if f != 0 and not 1e-5 <= abs(f) < 1e7:
-        mantissa, exp = np.format_float_scientific(f, unique=True, trim="0").split("e")
-        if "." not in mantissa:
-            mantissa += ".0"
-        if mantissa.endswith("."):
-            mantissa += "0"
+    f = f32(float(value))
+    if f == 0:
+        return "-0.0" if str(f).startswith("-") else "0.0"
+    for digits in range(1, 10):
+        text = f"{f:.{digits}g}"
+        if f32(float(text)) == f:
+            break
+    # repr of the shortest decimal: positional for ordinary magnitudes, exponent otherwise
+    mantissa, _, exp = repr(float(text)).partition("e")
+    if "." not in mantissa:
+        mantissa += ".0"
+    if exp:
         return f"{mantissa}e{int(exp)}"
-    text = np.format_float_positional(f, unique=True, trim="0")
-    if text.endswith("."):
-        text += "0"
-    if "." not in text:
-        text += ".0"
-    return text
+    return mantissa

@@ -306,7 +306,7 @@ class Checker:
             v = coerce_option_value(value, t, choices)
         except ValueError as e:
             raise ShaderkitError([self._opt_diag(f"option `{name}`: {e}", span)]) from None
-        return F.to_ir(F.np.array(v, dtype=F.dtype_of(t)), t, span)
+        return F.to_ir(v, t, span)
 
     def _opt_diag(self, msg: str, span: Span):
         from shaderkit.diagnostics import Diagnostic

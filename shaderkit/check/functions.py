@@ -412,7 +412,7 @@ class ExprContext:
         if v.type == t:
             return v
         return F.fold(ir.Construct(t, (v,), v.span)) if not F.is_const(v) else \
-            F.to_ir(F.np.full(_width(t), F.value_of(v)), t, v.span)
+            F.to_ir(F.splat(F.value_of(v), t), t, v.span)
 
     def _matrix_arith(self, op: str, a: ir.Expr, b: ir.Expr, span: Span, op_span: Span) -> ir.Expr:
         ta, tb = a.type, b.type
@@ -537,7 +537,7 @@ class ExprContext:
             if len(args) > 1:
                 self.bail("E053", f"`{name}()` takes one value", e.span)
             if not args:
-                return F.to_ir(F.np.zeros((), F.dtype_of(t)), t, e.span)
+                return F.to_ir(F.zeros(t), t, e.span)
             v = args[0]
             if not isinstance(v.type, Scalar):
                 hint = f"take a component first, e.g. `{name}(v.x)`" if isinstance(v.type, Vector) else None
@@ -552,7 +552,7 @@ class ExprContext:
 
     def _vector_construct(self, t: Vector, args: list[ir.Expr], e: ast.Call) -> ir.Expr:
         if not args:
-            return F.to_ir(F.np.zeros(t.size, F.dtype_of(t)), t, e.span)
+            return F.to_ir(F.zeros(t), t, e.span)
         parts: list[ir.Expr] = []
         total = 0
         for v, src in zip(args, e.args, strict=True):
@@ -585,7 +585,7 @@ class ExprContext:
     def _matrix_construct(self, t: Matrix, args: list[ir.Expr], e: ast.Call) -> ir.Expr:
         n = t.size
         if not args:
-            return F.to_ir(F.np.zeros((n, n), F.np.float32), t, e.span)
+            return F.to_ir(F.zeros(t), t, e.span)
         if len(args) == 1:
             v = args[0]
             if _is_int_literal(v):
@@ -609,8 +609,7 @@ class ExprContext:
         elif len(coerced) == n * n and all(v.type == FLOAT for v, _ in coerced):
             parts = tuple(F.fold(ir.Construct(col, tuple(v for v, _ in coerced[c * n:(c + 1) * n]), e.span))
                           if not all(F.is_const(v) for v, _ in coerced[c * n:(c + 1) * n])
-                          else F.to_ir(F.np.array([F.value_of(v) for v, _ in coerced[c * n:(c + 1) * n]],
-                                                  F.np.float32), col, e.span)
+                          else F.to_ir(tuple(F.value_of(v) for v, _ in coerced[c * n:(c + 1) * n]), col, e.span)
                           for c in range(n))
         else:
             self.bail("E053", f"`{t}(...)` takes {n} `{col}` columns, {n * n} floats, one float (the diagonal) "
