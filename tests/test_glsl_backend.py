@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import os
 import re
-import shutil
 from pathlib import Path
 
 import pytest
@@ -38,8 +37,13 @@ from shaderkit.ir.types import (
 )
 from shaderkit.validate.glslang import validate_glsl
 
-HAVE_GLSLANG = shutil.which("glslangValidator") is not None and shutil.which("spirv-val") is not None
-needs_glslang = pytest.mark.skipif(not HAVE_GLSLANG, reason="glslangValidator / spirv-val not on PATH")
+
+@pytest.fixture
+def glslang(require_tool) -> None:
+    """The real validators (skipped locally when missing, a failure in CI: see conftest)."""
+    require_tool("glslangValidator")
+    require_tool("spirv-val")
+
 
 GOLDEN_DIR = Path(__file__).parent / "golden" / "glsl"
 UPDATE_GOLDEN = os.environ.get("SHADERKIT_UPDATE_GOLDEN") == "1"
@@ -90,13 +94,19 @@ def fa(base: ir.Expr, name: str) -> ir.FieldAccess:
 def sw(base: ir.Expr, comps: str) -> ir.Swizzle:
     kind = base.type.kind  # type: ignore[attr-defined]
     n = len(comps)
-    t = Vector(kind, n) if n > 1 else {Kind.FLOAT: FLOAT, Kind.INT: INT, Kind.UINT: UINT, Kind.BOOL: BOOL}[kind]
+    t = (
+        Vector(kind, n)
+        if n > 1
+        else {Kind.FLOAT: FLOAT, Kind.INT: INT, Kind.UINT: UINT, Kind.BOOL: BOOL}[kind]
+    )
     return ir.Swizzle(base, tuple("xyzw".index(c) for c in comps), t)
 
 
 def bn(op: Op, left: ir.Expr, right: ir.Expr, t: Type | None = None) -> ir.Binary:
     if t is None:
-        if op in ir.COMPARISONS or op in (Op.AND, Op.OR):
+        if op is Op.MATMUL and (isinstance(left.type, Vector) or isinstance(right.type, Vector)):
+            t = left.type if isinstance(left.type, Vector) else right.type
+        elif op in ir.COMPARISONS or op in (Op.AND, Op.OR):
             t = BOOL
         elif isinstance(right.type, Vector | Matrix) and not isinstance(left.type, Vector | Matrix):
             t = right.type
@@ -204,8 +214,12 @@ def crt_program() -> ir.Program:
         "Params",
         "params",
         0,
-        [("resolution", VEC2, (320.0, 240.0)), ("scan_strength", FLOAT, 0.35), ("chroma", FLOAT, 0.003),
-         ("time", FLOAT, 0.0)],
+        [
+            ("resolution", VEC2, (320.0, 240.0)),
+            ("scan_strength", FLOAT, 0.35),
+            ("chroma", FLOAT, 0.003),
+            ("time", FLOAT, 0.0),
+        ],
         7,
     )
     screen = ir.Texture("screen", "linear", "clamp", 0, 1, 1, 2, sp(13, 1, 50))
@@ -219,11 +233,15 @@ def crt_program() -> ir.Program:
             decl("p", bn(Op.SUB, bn(Op.MUL, uv, f(2.0)), f(1.0)), 23),
             ir.Assign(
                 p,
-                bn(Op.MUL, p, cons(
-                    VEC2,
-                    bn(Op.ADD, f(1.0), bn(Op.MUL, bn(Op.MUL, sw(p, "y"), sw(p, "y")), sw(k, "x"))),
-                    bn(Op.ADD, f(1.0), bn(Op.MUL, bn(Op.MUL, sw(p, "x"), sw(p, "x")), sw(k, "y"))),
-                )),
+                bn(
+                    Op.MUL,
+                    p,
+                    cons(
+                        VEC2,
+                        bn(Op.ADD, f(1.0), bn(Op.MUL, bn(Op.MUL, sw(p, "y"), sw(p, "y")), sw(k, "x"))),
+                        bn(Op.ADD, f(1.0), bn(Op.MUL, bn(Op.MUL, sw(p, "x"), sw(p, "x")), sw(k, "y"))),
+                    ),
+                ),
                 sp(24),
             ),
             ret(bn(Op.ADD, bn(Op.MUL, p, f(0.5)), f(0.5)), 25),
@@ -239,8 +257,15 @@ def crt_program() -> ir.Program:
         Stage.VERTEX,
         a,
         v2f,
-        [ret(cons(v2f, cons(VEC4, a_pos, f(0.0), f(1.0)), bn(Op.ADD, bn(Op.MUL, a_pos, f(0.5)), f(0.5))), 29)],
-        [], [], [],
+        [
+            ret(
+                cons(v2f, cons(VEC4, a_pos, f(0.0), f(1.0)), bn(Op.ADD, bn(Op.MUL, a_pos, f(0.5)), f(0.5))),
+                29,
+            )
+        ],
+        [],
+        [],
+        [],
         span=sp(28, 1, 32),
     )
 
@@ -253,10 +278,32 @@ def crt_program() -> ir.Program:
     def lod(coord: ir.Expr) -> ir.Expr:
         return bi("sample_lod", VEC4, tex, coord, f(0.0))
 
-    outside = bn(Op.OR, bn(Op.OR, bn(Op.OR, bn(Op.LT, sw(uvl, "x"), f(0.0)), bn(Op.GT, sw(uvl, "x"), f(1.0))),
-                           bn(Op.LT, sw(uvl, "y"), f(0.0))), bn(Op.GT, sw(uvl, "y"), f(1.0)))
-    scan = bn(Op.SUB, f(1.0), bn(Op.MUL, fa(pr, "scan_strength"), bn(Op.SUB, f(0.5), bn(
-        Op.MUL, f(0.5), bi("cos", FLOAT, bn(Op.MUL, bn(Op.MUL, sw(uvl, "y"), f(240.0)), f(6.283185307179586)))))))
+    outside = bn(
+        Op.OR,
+        bn(
+            Op.OR,
+            bn(Op.OR, bn(Op.LT, sw(uvl, "x"), f(0.0)), bn(Op.GT, sw(uvl, "x"), f(1.0))),
+            bn(Op.LT, sw(uvl, "y"), f(0.0)),
+        ),
+        bn(Op.GT, sw(uvl, "y"), f(1.0)),
+    )
+    scan = bn(
+        Op.SUB,
+        f(1.0),
+        bn(
+            Op.MUL,
+            fa(pr, "scan_strength"),
+            bn(
+                Op.SUB,
+                f(0.5),
+                bn(
+                    Op.MUL,
+                    f(0.5),
+                    bi("cos", FLOAT, bn(Op.MUL, bn(Op.MUL, sw(uvl, "y"), f(240.0)), f(6.283185307179586))),
+                ),
+            ),
+        ),
+    )
     crt = ir.EntryPoint(
         "crt",
         Stage.FRAGMENT,
@@ -269,14 +316,23 @@ def crt_program() -> ir.Program:
             decl("g", sw(lod(uvl), "y"), 37),
             decl("b", sw(lod(bn(Op.SUB, uvl, chroma)), "z"), 38),
             decl("scan", scan, 39),
-            ret(cons(VEC4, bn(Op.MUL, cons(VEC3, L("r", FLOAT), L("g", FLOAT), L("b", FLOAT)), L("scan", FLOAT)),
-                     f(1.0)), 40),
+            ret(
+                cons(
+                    VEC4,
+                    bn(Op.MUL, cons(VEC3, L("r", FLOAT), L("g", FLOAT), L("b", FLOAT)), L("scan", FLOAT)),
+                    f(1.0),
+                ),
+                40,
+            ),
         ],
-        ["Params"], ["screen"], ["warp"],
+        ["Params"],
+        ["screen"],
+        ["warp"],
         span=sp(32, 1, 36),
     )
-    return program([quad, v2f, params.type], [params], [screen], [warp], [fullscreen, crt],
-                   {FILE: CRT_SOURCE})
+    return program(
+        [quad, v2f, params.type], [params], [screen], [warp], [fullscreen, crt], {FILE: CRT_SOURCE}
+    )
 
 
 CRT_VERTEX_330 = """\
@@ -339,7 +395,7 @@ vec4 crt(V2F v) {
     float r = textureLod(screen, uv + vec2(params.chroma, 0.0), 0.0).x;
     float g = textureLod(screen, uv, 0.0).y;
     float b = textureLod(screen, uv - vec2(params.chroma, 0.0), 0.0).z;
-    float scan = 1.0 - params.scan_strength * (0.5 - 0.5 * cos(uv.y * 240.0 * 6.283185307179586));
+    float scan = 1.0 - params.scan_strength * (0.5 - 0.5 * cos(uv.y * 240.0 * 6.2831855));
     return vec4(vec3(r, g, b) * scan, 1.0);
 }
 
@@ -488,29 +544,68 @@ def sink_program() -> ir.Program:
         FLOAT,
         [
             decl("acc", f(0.0), 71),
-            ir.ForRange("i", i(0), bn(Op.MUL, n, i(2)), 1, [
-                ir.If(bn(Op.EQ, iv_i, i(3)), [ir.Continue(sp(74, 13))], [], sp(73, 9)),
-                ir.If(bn(Op.GT, iv_i, i(10)), [ir.Break(sp(76, 13))], [], sp(75, 9)),
-                ir.Assign(acc, bn(Op.ADD, acc, ir.Convert(iv_i, FLOAT)), sp(77, 9)),
-            ], sp(72)),
-            ir.ForRange("j", i(10), i(0), -2, [
-                ir.Assign(acc, bn(Op.SUB, acc, ir.Convert(iv_j, FLOAT)), sp(79, 9)),
-            ], sp(78)),
-            ir.ForRange("i", i(0), n, 1, [  # `n` shrinks in the body: the bound is hoisted
-                ir.Assign(n, bn(Op.SUB, n, i(1)), sp(81, 9)),
-            ], sp(80)),
-            ir.ForRange("j", i(0), fa(G, "count"), 1, [  # a uniform bound stays inline
-                ir.Assign(acc, bn(Op.ADD, acc, f(1.0)), sp(83, 9)),
-            ], sp(82)),
+            ir.ForRange(
+                "i",
+                i(0),
+                bn(Op.MUL, n, i(2)),
+                1,
+                [
+                    ir.If(bn(Op.EQ, iv_i, i(3)), [ir.Continue(sp(74, 13))], [], sp(73, 9)),
+                    ir.If(bn(Op.GT, iv_i, i(10)), [ir.Break(sp(76, 13))], [], sp(75, 9)),
+                    ir.Assign(acc, bn(Op.ADD, acc, ir.Convert(iv_i, FLOAT)), sp(77, 9)),
+                ],
+                sp(72),
+            ),
+            ir.ForRange(
+                "j",
+                i(10),
+                i(0),
+                -2,
+                [
+                    ir.Assign(acc, bn(Op.SUB, acc, ir.Convert(iv_j, FLOAT)), sp(79, 9)),
+                ],
+                sp(78),
+            ),
+            ir.ForRange(
+                "i",
+                i(0),
+                n,
+                1,
+                [  # `n` shrinks in the body: the bound is hoisted
+                    ir.Assign(n, bn(Op.SUB, n, i(1)), sp(81, 9)),
+                ],
+                sp(80),
+            ),
+            ir.ForRange(
+                "j",
+                i(0),
+                fa(G, "count"),
+                1,
+                [  # a uniform bound stays inline
+                    ir.Assign(acc, bn(Op.ADD, acc, f(1.0)), sp(83, 9)),
+                ],
+                sp(82),
+            ),
             decl("k", i(0), 84),
-            ir.While(bn(Op.LT, kk, n), [
-                ir.Assign(kk, bn(Op.ADD, kk, i(1)), sp(86, 9)),
-                ir.If(bn(Op.EQ, kk, i(5)), [ir.Break(sp(88, 13))], [], sp(87, 9)),
-            ], sp(85)),
+            ir.While(
+                bn(Op.LT, kk, n),
+                [
+                    ir.Assign(kk, bn(Op.ADD, kk, i(1)), sp(86, 9)),
+                    ir.If(bn(Op.EQ, kk, i(5)), [ir.Break(sp(88, 13))], [], sp(87, 9)),
+                ],
+                sp(85),
+            ),
             ir.Declare("bare", FLOAT, None, sp(89)),
             ir.Declare("bare_m", MAT3, None, sp(90)),
             ir.Declare("bare_s", MAT, None, sp(91)),
-            ret(bn(Op.ADD, acc, bn(Op.ADD, L("bare", FLOAT), sw(ir.Index(L("bare_m", MAT3), i(0), VEC3), "x"))), 92),
+            ret(
+                bn(
+                    Op.ADD,
+                    acc,
+                    bn(Op.ADD, L("bare", FLOAT), sw(ir.Index(L("bare_m", MAT3), i(0), VEC3), "x")),
+                ),
+                92,
+            ),
         ],
         sp(70, 1, 30),
     )
@@ -520,9 +615,19 @@ def sink_program() -> ir.Program:
         [ir.Param("x", FLOAT)],
         FLOAT,
         [
-            ir.If(bn(Op.LT, x, f(0.0)), [ret(ir.Unary(ir.UnaryOp.NEG, x, FLOAT), 96)],
-                  [ir.If(bn(Op.GT, x, f(1.0)), [ret(f(1.0), 98)],
-                         [ir.Assign(x, bn(Op.MUL, x, f(2.0)), sp(100, 9))], sp(97))], sp(95)),
+            ir.If(
+                bn(Op.LT, x, f(0.0)),
+                [ret(ir.Unary(ir.UnaryOp.NEG, x, FLOAT), 96)],
+                [
+                    ir.If(
+                        bn(Op.GT, x, f(1.0)),
+                        [ret(f(1.0), 98)],
+                        [ir.Assign(x, bn(Op.MUL, x, f(2.0)), sp(100, 9))],
+                        sp(97),
+                    )
+                ],
+                sp(95),
+            ),
             ret(x, 101),
         ],
         sp(94, 1, 30),
@@ -561,8 +666,11 @@ def sink_program() -> ir.Program:
         body.append(ir.Assign(tot, bn(Op.ADD, tot, e), sp(112 + k_, 9)))
     body.append(ret(tot, 170))
     every = ir.Function(
-        "every", [ir.Param("x", VEC3), ir.Param("y", VEC3), ir.Param("s", FLOAT), ir.Param("m", MAT3)],
-        VEC3, body, sp(110, 1, 40),
+        "every",
+        [ir.Param("x", VEC3), ir.Param("y", VEC3), ir.Param("s", FLOAT), ir.Param("m", MAT3)],
+        VEC3,
+        body,
+        sp(110, 1, 40),
     )
 
     # -- the fragment entry: texture built-ins, matrices, swizzles, bits, conversions, discard
@@ -578,7 +686,8 @@ def sink_program() -> ir.Program:
         decl("lod", bi("sample_lod", VEC4, lt, uvv, f(1.5)), 203),
         decl("ij", bi("texture_size", IVEC2, lt, i(0)), 204),
         decl("texel", bi("texel_fetch", VEC4, lt, bn(Op.SUB, iv2, cons(IVEC2, i(1))), i(0)), 205),
-        decl("dd", bn(Op.ADD, bn(Op.ADD, bi("dpdx", VEC2, uvv), bi("dpdy", VEC2, uvv)), bi("fwidth", VEC2, uvv)), 206),
+        decl("dd", bn(Op.ADD, bn(Op.ADD, bi("dpdx", VEC2, uvv), bi("dpdy", VEC2, uvv)),
+                      bi("fwidth", VEC2, uvv)), 206),
         decl("c", sw(L("base", VEC4), "xyz"), 207),
         ir.Assign(sw(c, "xz"), cons(VEC2, f(0.5), sw(L("dd", VEC2), "y")), sp(208)),
         ir.Assign(sw(c, "xy"), bn(Op.ADD, sw(c, "xy"), sw(L("lod", VEC4), "zw")), sp(209)),
@@ -618,12 +727,20 @@ def sink_program() -> ir.Program:
               [ret(cons(VEC4, ir.Call("shade", (c, f(2.0)), VEC3), f(1.0)), 240)], [], sp(239)),
         decl("e", ir.Call("every", (c, sw(L("texel", VEC4), "xyz"), ir.Call("loops", (fa(V, "id"),), FLOAT),
                                     L("m3", MAT3)), VEC3), 241),
-        ret(cons(VEC4, bn(Op.ADD, L("e", VEC3), cons(VEC3, ir.Call("active", (sw(L("pos4", VEC4), "xy"),), FLOAT))),
+        ret(cons(VEC4, bn(Op.ADD, L("e", VEC3),
+                          cons(VEC3, ir.Call("active", (sw(L("pos4", VEC4), "xy"),), FLOAT))),
                  ir.Convert(sw(L("iv", IVEC3), "x"), FLOAT)), 242),
     ]  # fmt: skip
     surface = ir.EntryPoint(
-        "surface", Stage.FRAGMENT, V, VEC4, frag_body, ["Globals"], ["albedo", "lut"],
-        ["shade", "ifloor", "vfloor", "loops", "early", "active", "every"], span=sp(199, 1, 40),
+        "surface",
+        Stage.FRAGMENT,
+        V,
+        VEC4,
+        frag_body,
+        ["Globals"],
+        ["albedo", "lut"],
+        ["shade", "ifloor", "vfloor", "loops", "early", "active", "every"],
+        span=sp(199, 1, 40),
     )
 
     # -- a vertex entry with int/uint varyings and a built-in input
@@ -758,10 +875,9 @@ def test_sink_reserved_names():
     lines = _lines(t)
     assert "vec3 shade(vec3 input_, float sample_) {" in lines
     assert "vec3 output_ = input_ * sample_;" in lines
-    # `saturate` becomes `clamp(...)`, so the local `clamp` must not hide it; `texture` and
-    # `filter` are free here (texture() is not called in shade) or reserved (filter).
+    # `saturate` becomes `clamp(...)`: no local may hide a GLSL built-in function
     assert "float clamp_ = 0.25;" in lines
-    assert "vec3 texture = clamp(output_ + clamp_, 0.0, 1.0);" in lines
+    assert "vec3 texture_ = clamp(output_ + clamp_, 0.0, 1.0);" in lines
     assert "vec3 filter_ = vec3(0.5);" in lines
     assert "float active_(vec2 common_) {" in lines
     assert "vec4 surface(Vary input_) {" in lines
@@ -823,13 +939,22 @@ def compute_program() -> ir.Program:
     body: list[ir.Stmt] = [
         decl("t", bn(Op.MUL, texel, fa(kref, "scale")), 11),
         ir.If(fa(kref, "flag"), [ret(cons(VEC4, ir.Convert(fa(c, "index"), FLOAT)), 13)], [], sp(12)),
-        ret(bn(Op.ADD, L("t", VEC4), cons(VEC4, ir.Convert(bn(Op.ADD, fa(c, "lid"), fa(c, "wid")), VEC3), f(0.0))),
+        ret(bn(Op.ADD, L("t", VEC4),
+               cons(VEC4, ir.Convert(bn(Op.ADD, fa(c, "lid"), fa(c, "wid")), VEC3), f(0.0))),
             14),
     ]  # fmt: skip
     k = ir.EntryPoint("blur", Stage.COMPUTE, c, VEC4, body, ["K"], ["src"], [], (8, 4, 1), sp(9, 1, 40))
     counter = ir.EntryPoint(
-        "count", Stage.COMPUTE, c, UINT, [ret(bn(Op.BIT_XOR, sw(gid, "x"), sw(gid, "y")), 17)], [], [], [],
-        (64, 1, 1), sp(16, 1, 40),
+        "count",
+        Stage.COMPUTE,
+        c,
+        UINT,
+        [ret(bn(Op.BIT_XOR, sw(gid, "x"), sw(gid, "y")), 17)],
+        [],
+        [],
+        [],
+        (64, 1, 1),
+        sp(16, 1, 40),
     )
     return program([CS, glob.type], [glob], [tex], [], [k, counter])
 
@@ -903,9 +1028,11 @@ def test_identifier_rules():
                  "smooth", "flat", "main", "length", "mix"):  # fmt: skip
         assert glsl_name(word) == word + "_"
     assert glsl_name("uv") == "uv"
+    assert glsl_name("mix", member=True) == "mix" and glsl_name("length", member=True) == "length_"
+    assert glsl_name("sample", member=True) == "sample_"
 
 
-def _tiny(body: list[ir.Stmt], name: str = "main", params: tuple[str, ...] = ()) -> ir.Program:
+def _tiny(body: list[ir.Stmt], name: str = "main") -> ir.Program:
     """A fragment entry `name` with no input and the given body."""
     e = ir.EntryPoint(name, Stage.FRAGMENT, None, VEC4, body, [], [], [], span=sp(1, 1, 20))
     return program([], [], [], [], [e])
@@ -930,14 +1057,43 @@ def test_entry_named_main_and_colliding_locals():
     assert "out_color = main_();" in lines
 
 
+def test_global_name_collisions(glslang):
+    """Interface names keep the user's spelling; helpers and resources that collide move aside."""
+    attrs = struct("In", StructKind.ATTRIBUTES, ("pos", VEC2), ("normal", VEC3))
+    vary = struct("Out", StructKind.VARYINGS, ("position", VEC4, "position"), ("uv", VEC2))
+    tex = ir.Texture("normal", "linear", "clamp", 0, 0, 0, 1, sp(3, 1, 30))
+    xx = L("x", FLOAT)
+    helper_pos = ir.Function("pos", [ir.Param("x", FLOAT)], FLOAT, [ret(xx, 5)], sp(4, 1, 20))
+    helper_vuv = ir.Function("v_uv", [ir.Param("x", FLOAT)], FLOAT, [ret(xx, 7)], sp(6, 1, 20))
+    a = ir.StageInput("a", attrs)
+    texel = bi("sample_lod", VEC4, ir.TextureRef("normal", TEXTURE), fa(a, "pos"), f(0.0))
+    y = ir.Call("v_uv", (ir.Call("pos", (sw(texel, "x"),), FLOAT),), FLOAT)
+    body = [ret(cons(vary, cons(VEC4, fa(a, "pos"), y, f(1.0)), sw(fa(a, "normal"), "xy")), 9)]
+    e = ir.EntryPoint("vs", Stage.VERTEX, a, vary, body, [], ["normal"], ["pos", "v_uv"], span=sp(8, 1, 20))
+    prog = program([attrs, vary], [], [tex], [helper_pos, helper_vuv], [e])
+    for profile in PROFILES:
+        em = emit_glsl(prog, "vs", profile)
+        lines = _lines(em.text)
+        assert any(line.endswith("in vec3 normal;") for line in lines)
+        assert any(line.endswith("uniform sampler2D normal_1;") for line in lines)
+        assert any(line.endswith("out vec2 v_uv;") for line in lines)
+        assert "float pos_1(float x) {" in lines and "float v_uv_1(float x) {" in lines
+        want = "return Out(vec4(a.pos, v_uv_1(pos_1(textureLod(normal_1, a.pos, 0.0).x)), 1.0), a.normal.xy);"
+        assert want in lines
+        assert validate_glsl(em, Stage.VERTEX, profile, entry_span=e.span) == []
+
+
 def test_literal_spellings():
-    vals = [f(1.0), f(0.1), f(1e-7), f(1.5e20), f(-0.0), f(3), i(0), i(-5), i(2**31 - 1), i(-(2**31)), u(0),
+    vals = [f(1.0), f(0.1), f(1e-7), f(1.5e20), f(-0.0), f(3), f(0.3499999940395355), f(1234567.0),
+            f(12345678.0),
+            f(-2147483648.0), f(0.0001), f(6.283185307179586), i(0), i(-5), i(2**31 - 1), i(-(2**31)), u(0),
             u(2**32 - 1), b(True), b(False)]  # fmt: skip
     body: list[ir.Stmt] = [decl(f"l{k}", v, 2 + k) for k, v in enumerate(vals)]
     body.append(ret(cons(VEC4, f(0.0)), 30))
     lines = _lines(emit_glsl(_tiny(body, "lits"), "lits", "glsl330").text)
     got = [line.split(" = ", 1)[1].rstrip(";") for line in lines if re.match(r"\w+ l\d+ = ", line)]
-    assert got == ["1.0", "0.1", "1e-07", "1.5e+20", "-0.0", "3.0", "0", "-5", "2147483647",
+    assert got == ["1.0", "0.1", "1e-07", "1.5e+20", "-0.0", "3.0", "0.35", "1234567.0", "1.2345678e+07",
+                   "-2.1474836e+09", "0.0001", "6.2831855", "0", "-5", "2147483647",
                    "(-2147483647 - 1)", "0u", "4294967295u", "true", "false"]  # fmt: skip
 
 
@@ -963,12 +1119,17 @@ def test_precedence_minimal_parentheses():
         (bn(Op.SUB, x, f(-1.0)), "x - -1.0"),
         (ir.Unary(ir.UnaryOp.NEG, bn(Op.ADD, x, y), FLOAT), "-(x + y)"),
         (ir.Swizzle(bn(Op.ADD, L("v", VEC2), L("w", VEC2)), (1, 0), VEC2), "(v + w).yx"),
-        (ir.Select(bn(Op.LT, x, y), x, ir.Select(bn(Op.GT, x, z), y, z, FLOAT), FLOAT), "x < y ? x : x > z ? y : z"),
+        (ir.Select(bn(Op.LT, x, y), x, ir.Select(bn(Op.GT, x, z), y, z, FLOAT), FLOAT),
+         "x < y ? x : x > z ? y : z"),
+        (ir.Select(bn(Op.LT, x, y), ir.Select(bn(Op.GT, x, z), y, z, FLOAT), x, FLOAT),
+         "x < y ? (x > z ? y : z) : x"),
         (bn(Op.ADD, ir.Select(b(True), x, y, FLOAT), z), "(true ? x : y) + z"),
         (ir.Convert(bn(Op.EQ, bn(Op.BIT_AND, ia, ib), i(0)), FLOAT), "float((ia & ib) == 0)"),
         (ir.Convert(bn(Op.SHL, bn(Op.ADD, ia, ib), i(1)), FLOAT), "float(ia + ib << 1)"),
-        (ir.Convert(bn(Op.OR, bn(Op.AND, b(True), b(False)), b(True)), FLOAT), "float(true && false || true)"),
-        (ir.Convert(bn(Op.AND, bn(Op.OR, b(True), b(False)), b(True)), FLOAT), "float((true || false) && true)"),
+        (ir.Convert(bn(Op.OR, bn(Op.AND, b(True), b(False)), b(True)), FLOAT),
+         "float(true && false || true)"),
+        (ir.Convert(bn(Op.AND, bn(Op.OR, b(True), b(False)), b(True)), FLOAT),
+         "float((true || false) && true)"),
     ]  # fmt: skip
     for k, (e, want) in enumerate(cases):
         body = [
@@ -986,6 +1147,29 @@ def test_no_span_lines_map_to_none():
     assert all(s is None or s.line > 0 for s in em.source_map)
 
 
+def test_every_function_line_maps_to_user_code():
+    """Validators map errors through the source map: each line of a user function (the hand-built
+    IR gives every statement a span) must map to a DSL span; wrapper and helper lines to None."""
+    for build in (crt_program, sink_program, compute_program):
+        prog = build()
+        for e in prog.entry_points:
+            for profile in PROFILES:
+                if e.stage is Stage.COMPUTE and profile != "glsl450":
+                    continue
+                em = emit_glsl(prog, e.name, profile)
+                inside = None
+                for n, line in enumerate(em.text.splitlines(), 1):
+                    if inside is None and line.endswith(") {") and not line.startswith(" "):
+                        inside = line
+                    user = inside is not None and not inside.startswith(("void main", "int sk_", "ivec3 sk_"))
+                    if user:
+                        assert em.span_of_line(n) is not None, (e.name, profile, n, line)
+                    elif inside is not None:
+                        assert em.span_of_line(n) is None, (e.name, profile, n, line)
+                    if line == "}":
+                        inside = None
+
+
 # ---------------------------------------------------------------------------------------------
 # Everything through glslang
 
@@ -1000,9 +1184,8 @@ def _all_outputs():
                 yield pytest.param(build, e.name, profile, id=f"{pname}-{e.name}-{profile}")
 
 
-@needs_glslang
 @pytest.mark.parametrize("build, entry, profile", list(_all_outputs()))
-def test_glslang_accepts(build, entry, profile):
+def test_glslang_accepts(glslang, build, entry, profile):
     prog = build()
     ep = prog.entry(entry)
     em = emit_glsl(prog, entry, profile)
@@ -1014,9 +1197,8 @@ def _numbered(em: Emitted) -> str:
     return "\n".join(f"{n:4} {line}" for n, line in enumerate(em.text.splitlines(), 1))
 
 
-@needs_glslang
 @pytest.mark.parametrize("profile", PROFILES)
-def test_broken_output_maps_to_dsl_span(profile):
+def test_broken_output_maps_to_dsl_span(glslang, profile):
     prog = crt_program()
     em = emit_glsl(prog, "crt", profile)
     # break the call on the `uv = warp(...)` line (DSL line 33)
@@ -1043,26 +1225,164 @@ def _compiler():
     return compile_source
 
 
+SURFACE_SOURCE = """from shaderkit.lang import *
+
+STEPS = option(4, choices=[2, 4])
+
+class Light(Struct):
+    dir: vec3
+    color: vec3
+
+class Params(Uniforms):
+    time: float = 0.0
+    rot: mat2 = mat2(1.0)
+    basis: mat3 = mat3(1.0)
+    enabled: bool = True
+    count: int = 3
+    tint: vec3 = vec3(1.0, 0.5, 0.25)
+
+albedo = Texture2D(filter="nearest", wrap="repeat")
+
+class Mesh(Attributes):
+    pos: vec3
+    uv: vec2
+    id: int
+
+class V2F(Varyings):
+    position: vec4 = builtin.position
+    uv: vec2
+    id: int
+    normal: vec3
+
+def lambert(l: Light, n: vec3) -> vec3:
+    return l.color * max(dot(n, l.dir), 0.0)
+
+def cells(i: int, n: int) -> int:
+    return i // n + i % n
+
+@vertex
+def mesh(p: Params, m: Mesh) -> V2F:
+    xy = p.rot @ m.pos.xy
+    return V2F(position=vec4(xy, m.pos.z, 1.0), uv=m.uv, id=m.id, normal=p.basis @ vec3(0.0, 0.0, 1.0))
+
+@fragment
+def shade(p: Params, v: V2F) -> vec4:
+    if v.uv.x < 0.0:
+        discard()
+    input = sample(albedo, v.uv)
+    acc = vec3(0.0)
+    j = 0
+    while j < STEPS:
+        j += 1
+        if j == 1:
+            continue
+        acc += input.rgb * float(cells(j - 3, 2))
+    k = 0
+    while k < p.count:
+        k += 1
+        if k > 10:
+            break
+    c = acc + lambert(Light(dir=normalize(vec3(1.0, 1.0, 0.0)), color=p.tint), v.normal)
+    c.xz = c.zx
+    if not p.enabled:
+        return vec4(c, 1.0)
+    f = fract(p.time) // 0.25 + v.position.x % 2.0
+    return vec4(c * f, 1.0) if v.id % 2 == 0 else vec4(saturate(c), round(f))
+"""
+
+KERNEL_SOURCE = """from shaderkit.lang import *
+
+class CS(Attributes):
+    gid: uvec3 = builtin.global_invocation_id
+    lidx: uint = builtin.local_invocation_index
+
+class K(Uniforms):
+    scale: float = 2.0
+    sample: int = 3
+
+src = Texture2D(filter="nearest", wrap="clamp")
+
+def texture(filter: vec2, common: int) -> vec2:
+    output = filter * float(common // 2)
+    return output
+
+@compute(workgroup_size=(8, 8, 1))
+def fill(p: K, c: CS) -> vec4:
+    smooth = texture(vec2(c.gid.xy) * p.scale, p.sample)
+    t = texel_fetch(src, ivec2(c.gid.xy), 0)
+    return vec4(smooth, float(c.lidx), t.a) + t * float(-2147483647 - 1)
+"""
+
+LOOPS_SOURCE = """from shaderkit.lang import *
+
+class P(Uniforms):
+    n: int = 5
+
+def total(n: int) -> float:
+    acc = 0.0
+    for i in range(n * 2):
+        if i == 3:
+            continue
+        if i > 10:
+            break
+        acc += float(i)
+    for j in range(10, 0, -2):
+        acc -= float(j)
+    for k in range(n):
+        n -= 1
+    return acc
+
+@fragment
+def loops(p: P) -> vec4:
+    return vec4(total(p.n))
+"""
+
 FRONTEND_EFFECTS = {
-    "crt": CRT_SOURCE.replace("from library.noise import hash12\n", ""),
+    "crt": CRT_SOURCE,
+    "surface": SURFACE_SOURCE,
+    "kernel": KERNEL_SOURCE,
+    "loops": LOOPS_SOURCE,
 }
 
 
 @pytest.mark.parametrize("name", sorted(FRONTEND_EFFECTS))
-def test_frontend_effects_golden_and_valid(name):
+def test_frontend_effects_golden_and_valid(glslang, name):
     compile_source = _compiler()
     if compile_source is None:
         pytest.skip("shaderkit.compiler.compile_source does not exist yet")
     prog = compile_source(FRONTEND_EFFECTS[name], f"{name}.py")
+    assert prog.entry_points
+    for e in prog.entry_points:
+        for profile in PROFILES:
+            if e.stage is Stage.COMPUTE and profile != "glsl450":
+                with pytest.raises(ShaderkitError, match="E090"):
+                    emit_glsl(prog, e.name, profile)
+                continue
+            em = emit_glsl(prog, e.name, profile)
+            _check_golden(GOLDEN_DIR / f"{name}.{e.name}.{profile}.{e.stage.extension}", em.text)
+            diags = validate_glsl(em, e.stage, profile, entry_span=e.span)
+            assert diags == [], [d.message for d in diags]
+
+
+LIBRARY = sorted((Path(__file__).parent.parent / "library").glob("*.py"))
+
+
+@pytest.mark.parametrize("path", LIBRARY, ids=[p.stem for p in LIBRARY])
+def test_library_effects_valid(glslang, path: Path):
+    """Every shipped effect's every entry point passes glslang in every profile (no goldens:
+    the library changes; its text is pinned by the effects' own tests)."""
+    try:
+        from shaderkit.compiler import compile_file  # type: ignore[import-not-found]
+    except ImportError:
+        pytest.skip("shaderkit.compiler does not exist yet")
+    prog = compile_file(path)
     for e in prog.entry_points:
         for profile in PROFILES:
             if e.stage is Stage.COMPUTE and profile != "glsl450":
                 continue
             em = emit_glsl(prog, e.name, profile)
-            _check_golden(GOLDEN_DIR / f"{name}.{e.name}.{profile}.{e.stage.extension}", em.text)
-            if HAVE_GLSLANG:
-                diags = validate_glsl(em, e.stage, profile, entry_span=e.span)
-                assert diags == [], [d.message for d in diags]
+            diags = validate_glsl(em, e.stage, profile, entry_span=e.span)
+            assert diags == [], (e.name, profile, [(d.message, str(d.span)) for d in diags])
 
 
 def _check_golden(path: Path, text: str) -> None:

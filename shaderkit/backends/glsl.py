@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 import re
+import struct
 from collections.abc import Collection, Iterable, Iterator
 from dataclasses import dataclass, fields, is_dataclass
 from enum import Enum
@@ -35,13 +36,12 @@ from shaderkit.targets import load_table
 
 __all__ = ["PROFILES", "emit_glsl", "emit_glsl_all", "glsl_identifier", "glsl_name"]
 
-PROFILES = ("glsl330", "glsl450", "gles300")
+PROFILES: tuple[str, ...] = tuple(load_table("glsl")["profiles"])  # glsl330, glsl450, gles300
 
 # Precedence levels the table's binary operators sit between (C's, higher binds tighter).
 PRIMARY = 17  # calls, constructors, `.field`, `.xyz`, `[i]`, names, positive literals
 UNARY = 16
 TERNARY = 4
-LOWEST = 0
 
 _COMPONENTS = "xyzw"
 
@@ -72,6 +72,7 @@ class Dialect:
     builtins: dict[str, str]
     stage_builtins: dict[str, dict[str, tuple[str, str]]]
     stage_outputs: dict[str, dict[str, str]]
+    vulkan_clip: bool
     keywords: frozenset[str]
     functions: frozenset[str]
     field_words: frozenset[str]
@@ -112,6 +113,7 @@ def dialect(profile: str) -> Dialect:
         builtins=dict(t["builtins"]),
         stage_builtins=stage_builtins,
         stage_outputs={k: dict(v) for k, v in t["stage_outputs"].items()},
+        vulkan_clip=bool(p.get("vulkan_clip", False)),
         keywords=frozenset(t["reserved"]["keywords"]),
         functions=frozenset(t["reserved"]["functions"]),
         field_words=frozenset(t["reserved"]["fields"]),
@@ -138,11 +140,12 @@ def glsl_identifier(name: str, reserved: Collection[str] = ()) -> str:
     return s
 
 
-def glsl_name(name: str) -> str:
-    """How an interface name (attribute, uniform block or member, texture) is spelled in the
-    emitted GLSL when nothing else in the file claims it: the rule the runtime binds by."""
+def glsl_name(name: str, *, member: bool = False) -> str:
+    """How an interface name is spelled in the emitted GLSL when nothing else in the file claims
+    it (the rule the runtime binds by): an attribute, uniform block, instance or texture, or
+    with `member=True` a uniform-block member."""
     d = dialect("glsl450")
-    return glsl_identifier(name, d.keywords | d.functions | d.field_words)
+    return glsl_identifier(name, d.keywords | (d.field_words if member else d.functions))
 
 
 def _fresh(base: str, taken: set[str]) -> str:
@@ -154,19 +157,27 @@ def _fresh(base: str, taken: set[str]) -> str:
     return cand
 
 
-def _assign(names: Iterable[str], reserved: Collection[str], taken: set[str]) -> dict[str, str]:
-    """Deterministic GLSL names for `names`, none in `taken` (which grows). Names that are already
-    legal and free are placed first, so a renamed one never steals a user's spelling."""
-    order = list(dict.fromkeys(names))
+def _assign_keyed(
+    wanted: Iterable[tuple[str, str]], reserved: Collection[str], taken: set[str]
+) -> dict[str, str]:
+    """Deterministic, distinct GLSL names for `(key, user name)` pairs, none in `taken` (which
+    grows). Names already legal and free are placed first, so a renamed one never steals a
+    user's spelling; a second key wanting a taken name is suffixed."""
+    order = list(dict(wanted).items())
     out: dict[str, str] = {}
-    for n in order:
+    for key, n in order:
         if n not in taken and glsl_identifier(n, reserved) == n:
-            out[n] = n
+            out[key] = n
             taken.add(n)
-    for n in order:
-        if n not in out:
-            out[n] = _fresh(glsl_identifier(n, reserved), taken)
-    return out
+    for key, n in order:
+        if key not in out:
+            out[key] = _fresh(glsl_identifier(n, reserved), taken)
+    return {key: out[key] for key, _ in order}
+
+
+def _assign(names: Iterable[str], reserved: Collection[str], taken: set[str]) -> dict[str, str]:
+    """`_assign_keyed` where each name is its own key (IR names unique in their scope)."""
+    return _assign_keyed(((n, n) for n in names), reserved, taken)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -389,10 +400,9 @@ def _name_globals(
         + [(f"instance:{b.name}", b.instance) for b in blocks]
         + [(f"texture:{t.name}", t.name) for t in textures]
     )
-    pairs = io_user + resource_names
-    named = _assign([v for _, v in pairs], module_reserved, taken)
-    io = io_fixed | {k: named[v] for k, v in io_user}
-    res = {k: named[v] for k, v in resource_names}
+    named = _assign_keyed(io_user + resource_names, module_reserved, taken)
+    io = io_fixed | {k: named[k] for k, _ in io_user}
+    res = {k: named[k] for k, _ in resource_names}
 
     structs = _assign([s.name for s in reach.structs], module_reserved, taken)
     functions = _assign([*entry.functions, entry.name], module_reserved, taken)
@@ -417,14 +427,40 @@ def _name_globals(
 # Literals
 
 
+def _f32(x: float) -> float:
+    return struct.unpack("<f", struct.pack("<f", x))[0]
+
+
 def _float_literal(v: float) -> str:
+    """The shortest decimal that reads back as the same float32 (GLSL's `float`): positional for
+    exponents -4..6, else `1.5e+20` (as numpy prints a float32: past 7 digits a positional form
+    would show zeros the value does not have). The front end hands over float32 values widened
+    to doubles (0.35 arrives as 0.3499999940395355); any double is rounded to float32 first."""
     v = float(v)
     if not math.isfinite(v):
         raise ValueError(f"non-finite float literal {v!r} reached the GLSL backend")
-    s = repr(v)  # shortest text that round-trips the double; GLSL rounds it to float32
-    if "e" not in s and "." not in s:
-        s += ".0"
-    return s
+    try:
+        v32 = _f32(v)
+    except OverflowError:
+        raise ValueError(f"float literal {v!r} is outside the float32 range") from None
+    for digits in range(1, 10):  # 9 significant digits always round-trip a float32
+        sci = f"{v32:.{digits - 1}e}"
+        try:
+            if _f32(float(sci)) == v32:
+                break
+        except OverflowError:  # rounded past FLT_MAX: needs more digits
+            continue
+    mantissa, exp_text = sci.split("e")
+    exp = int(exp_text)
+    if not -4 <= exp < 7:
+        return f"{mantissa}e{exp:+03d}"
+    sign = "-" if mantissa.startswith("-") else ""
+    ds = mantissa.lstrip("-").replace(".", "")
+    if exp >= 0:
+        whole, frac = ds[: exp + 1].ljust(exp + 1, "0"), ds[exp + 1 :]
+    else:
+        whole, frac = "0", "0" * (-exp - 1) + ds
+    return f"{sign}{whole}.{frac or '0'}"
 
 
 def _literal(lit: ir.Literal) -> tuple[str, int]:
@@ -458,12 +494,13 @@ class _BodyWriter:
         self.locals = locals_
         self.w = w
         self.taken = taken  # for names the writer invents (hoisted loop bounds)
-        self.called: set[str] = set()  # identifiers spelled as calls (a local must not hide them)
 
     # -- types and values
 
     def type(self, t: Type) -> str:
         if isinstance(t, StructType):
+            if t.kind is StructKind.UNIFORMS:
+                raise ValueError(f"uniform block {t.name} used as a value: GLSL can not copy a block")
             return self.g.structs[t.name]
         return self.d.types[t.name]
 
@@ -485,7 +522,6 @@ class _BodyWriter:
         raise ValueError(f"no zero value for {t}")
 
     def call(self, name: str, args: Iterable[str]) -> str:
-        self.called.add(name)
         return f"{name}({', '.join(args)})"
 
     # -- expressions
@@ -528,7 +564,7 @@ class _BodyWriter:
                 return self.binary(e)
             case ir.Select():
                 cond = self.operand(e.cond, TERNARY + 1)
-                a = self.operand(e.if_true, TERNARY)
+                a = self.operand(e.if_true, TERNARY + 1)  # `c ? (d ? x : y) : z` reads better
                 b = self.operand(e.if_false, TERNARY)
                 return f"{cond} ? {a} : {b}", TERNARY
             case ir.Call():
@@ -579,7 +615,6 @@ class _BodyWriter:
         args = [self.text(a) for a in e.args]
         if "{" not in spelling:
             return self.call(spelling, args)
-        self.called.update(re.findall(r"([A-Za-z_]\w*)\(", spelling))
         return spelling.format(*args)
 
     def compound(self, s: ir.Assign) -> str | None:
@@ -825,15 +860,11 @@ class _GlslWriter:
     # -- functions
 
     def function(self, fn: _Fn) -> None:
-        # A first, throwaway pass finds which GLSL functions the body calls, so that no local is
-        # named after one of them (a GLSL local hides a function of the same name).
-        visible = self.g.visible()
+        # A local must not hide a module-level name the body may use, nor a GLSL built-in
+        # function (the writer itself calls some the user never wrote: `clamp` for `saturate`).
+        reserved = self.d.keywords | self.d.functions
         names = _local_names([n for n, _ in fn.params], fn.body)
-        dry = _BodyWriter(self.d, self.g, {n: n for n in names}, Writer(), set(names))
-        for s in fn.body:
-            dry.stmt(s)
-        reserved = self.d.keywords | dry.called
-        taken = set(reserved) | visible
+        taken = set(reserved) | self.g.visible()
         locals_ = _assign(names, reserved, taken)
         body = _BodyWriter(self.d, self.g, locals_, self.w, taken)
         params = ", ".join(f"{self.type(t)} {locals_[n]}" for n, t in fn.params)
@@ -867,6 +898,11 @@ class _GlslWriter:
                         if not target:
                             raise ValueError(f"vertex output built-in {f.builtin!r} is not supported")
                     w.line(f"{target} = {out}.{fmap[f.name]};")
+                if self.d.vulkan_clip:
+                    # Vulkan's clip space is WebGPU's: the same conversion as the WGSL wrapper
+                    # keeps the picture identical (see docs/conventions.md)
+                    p = "gl_Position"
+                    w.line(f"{p} = vec4({p}.x, -{p}.y, ({p}.z + {p}.w) * 0.5, {p}.w);")
             else:
                 w.line(f"{call};")
         else:
@@ -889,6 +925,8 @@ class _GlslWriter:
         args = []
         for f in t.fields:
             if f.builtin is None:
+                if self.e.stage is ir.Stage.COMPUTE:
+                    raise ValueError(f"compute input {t.name}.{f.name} is not a built-in")
                 args.append(self.g.io["in:" + f.name])
                 continue
             if f.builtin not in builtins:
