@@ -6,7 +6,10 @@ directly is rewritten here, each rewrite next to the node it serves:
 - Python's `//` and `%`, and GLSL's `mod`, go through small helpers (WGSL `%` truncates);
 - `m + s`, `-m`, `m / s`, `select` on matrices/structs are spelled column- or field-wise;
 - shift amounts are `u32`, scalars are splatted where WGSL wants equal shapes, vector `==` is
-  reduced with `all`/`any`, `bool` uniforms are `u32`;
+  reduced with `all`/`any`;
+- `bool` uniforms are `u32` and `mat2` uniforms are two `vec2` members (same bytes; naga's
+  GLSL output misplaces a uniform mat2), and signed `%` is never emitted (undefined for
+  negative operands once naga has translated it to GLSL, or to SPIR-V on some drivers);
 - parameters are immutable in WGSL, so an assigned parameter is copied into a `var`;
 - WGSL's block scoping is stricter than Python's: a local read outside the block that
   declared it is hoisted to the top of the function.
@@ -18,8 +21,9 @@ Layout of the module: structs, resources, generated helpers, user helpers, entry
 from __future__ import annotations
 
 import math
+import re
 from collections.abc import Iterator
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import cache
 from typing import NamedTuple
 
@@ -77,7 +81,7 @@ from shaderkit.ir.types import (
 )
 from shaderkit.targets import load_table
 
-__all__ = ["emit_wgsl", "wgsl_type", "wgsl_name_is_free"]
+__all__ = ["emit_wgsl", "wgsl_interface_names", "wgsl_name_is_free", "wgsl_type"]
 
 _LETTERS = "xyzw"
 
@@ -150,20 +154,19 @@ def _type_tag(t: Type) -> str:
 
 def _float_text(value: float) -> str:
     """The shortest decimal that reads back (through f64, as naga does) as the same f32."""
-    with np.errstate(over="ignore"):
+    with np.errstate(over="ignore"):  # beyond f32's range rounds to infinity, as WGSL would
         x = float(np.float32(value))
-    lit = _table()["literals"]
-    if math.isnan(x):
-        return lit["nan"]
-    if math.isinf(x):
-        return lit["inf"] if x > 0 else lit["neg_inf"]
-    for digits in range(1, 10):
-        text = f"{x:.{digits}g}"
-        if float(np.float32(float(text))) == x:
-            break
-    if "e" not in text and "." not in text and "n" not in text:
-        text += ".0"
-    return text
+        lit = _table()["literals"]
+        if math.isnan(x):
+            return lit["nan"]
+        if math.isinf(x):
+            return lit["inf"] if x > 0 else lit["neg_inf"]
+        for digits in range(1, 10):
+            text = f"{x:.{digits}g}"
+            if float(np.float32(float(text))) == x:
+                break
+    # repr() of the shortest double spells it as Python would: 240.0, 0.031, 1e-05, 1e+20
+    return repr(float(text))
 
 
 def _int_text(value: int, kind: Kind) -> str:
@@ -205,6 +208,17 @@ class _Names:
             name += "_"
         self.taken.add(name)
         return name
+
+    def claim_all(self, wanted: list[str]) -> dict[str, str]:
+        """Claim several names at once: the legal ones keep their spelling, the rest yield."""
+        out = {w: self.claim(w) for w in wanted if self.is_free(w)}
+        for w in wanted:
+            if w not in out:
+                out[w] = self.claim(w)
+        return out
+
+    def is_free(self, name: str) -> bool:
+        return name not in self.taboo and name not in self.taken and not name.startswith("__") and name != "_"
 
 
 # ---------------------------------------------------------------------------------------------
@@ -395,6 +409,8 @@ class _Module:
         self.names = _Names()
         self.struct_names: dict[str, str] = {}
         self.field_names: dict[tuple[str, str], str] = {}
+        # uniform mat2 fields stored as two vec2 members (see targets/wgsl.toml)
+        self.columns: dict[tuple[str, str], list[str]] = {}
         self.uniform_structs: set[str] = {u.type.name for u in program.uniforms} | {
             u.name for u in program.uniforms
         }
@@ -433,10 +449,17 @@ class _Module:
             self.bodies[e.name] = self.names.claim(iface["entry_body"].format(name=self.entries[e.name]))
         for f in p.functions:
             self.functions[f.name] = self.names.claim(f.name)
+        split = self.table["capabilities"]["uniform_mat2_as_columns"]
         for s in self._all_structs():
-            fields = _Names(taboo=_reserved())
+            names = _Names(taboo=_reserved())
+            fields = names.claim_all([f.name for f in s.fields])
             for f in s.fields:
-                self.field_names[(s.name, f.name)] = fields.claim(f.name)
+                self.field_names[(s.name, f.name)] = fields[f.name]
+            if split and s.name in self.uniform_structs:
+                for f in s.fields:
+                    if isinstance(f.type, Matrix) and f.type.size == 2:
+                        base = fields[f.name]
+                        self.columns[(s.name, f.name)] = [names.claim(f"{base}_col{c}") for c in range(2)]
 
     def _all_structs(self) -> list[StructType]:
         seen: dict[str, StructType] = {}
@@ -455,6 +478,16 @@ class _Module:
         if isinstance(struct, StructType):
             return self.field_names.get((struct.name, name), name)
         return name
+
+    def stored_as(self, struct: Type, field: str, t: Type) -> str | None:
+        """How a uniform field differs from its value type in memory: "u32", "columns" or None."""
+        if not self.is_uniform_struct(struct):
+            return None
+        if _has_bool(t):
+            return "u32"
+        if isinstance(struct, StructType) and (struct.name, field) in self.columns:
+            return "columns"
+        return None
 
     def is_uniform_struct(self, t: Type) -> bool:
         return isinstance(t, StructType) and (t.kind is StructKind.UNIFORMS or t.name in self.uniform_structs)
@@ -483,6 +516,7 @@ class _Module:
         name = self.names.claim(f"{prefix}{kind}_{tag}")
         w = Writer()
         getattr(self, f"_helper_{kind}")(w, name, t, *extra)
+        w.line()
         self.helpers[key] = (name, w.finish())
         return name
 
@@ -492,7 +526,7 @@ class _Module:
         w.line(f"fn {name}(a: {ty}, b: {ty}) -> {ty} {{")
         w.indent()
         w.line(f"let q: {ty} = a / b;")
-        w.line(f"let r: {ty} = a % b;")
+        w.line(f"let r: {ty} = a - b * q;  // a % b; see the note in _helper_floor_mod")
         w.line(f"return select(q, q - {_int_text(1, Kind.INT)}, (r != {z}) & ((r < {z}) != (b < {z})));")
         w.dedent()
         w.line("}")
@@ -507,10 +541,13 @@ class _Module:
             w.line("return a - b * floor(a / b);")
         else:
             z = self.zero(t)
+            # Signed `%` is spelled out: naga's GLSL output passes `%` through (undefined for
+            # negative operands in GLSL) and OpSRem is undefined for them on Vulkan without
+            # VK_KHR_maintenance8 (gfx-rs/wgpu#8191, #9687). `/` truncates everywhere.
             w.line("// Python modulo: the result takes the divisor's sign")
             w.line(f"fn {name}(a: {ty}, b: {ty}) -> {ty} {{")
             w.indent()
-            w.line(f"let r: {ty} = a % b;")
+            w.line(f"let r: {ty} = a - b * (a / b);")
             w.line(f"return select(r, r + b, (r != {z}) & ((r < {z}) != (b < {z})));")
         w.dedent()
         w.line("}")
@@ -559,11 +596,9 @@ class _Module:
             opts = ", ".join(f"{k}={v!r}" for k, v in sorted(p.options.items()))
             head.line(f"// options: {opts}")
         parts.append(head.finish())
-        io_structs = self._io_structs()
         for s in p.structs:
-            if s.name in self.uniform_structs:
-                continue
-            parts.append(self._struct(s, io_structs.get(s.name)))
+            if s.name not in self.uniform_structs:
+                parts.append(self._struct(s))
         for u in p.uniforms:
             parts.append(self._uniform_block(u))
         res = Writer()
@@ -582,6 +617,7 @@ class _Module:
             for elem, var in self.out_data.items():
                 res.line(f"@group(0) @binding({binding}) var<storage, read_write> {var}: array<{elem}>;")
         if p.textures or self.out_data:
+            res.line()
             parts.append(res.finish())
         code: list[Emitted] = []
         for f in p.functions:
@@ -595,16 +631,6 @@ class _Module:
         parts += code
         return _join(parts)
 
-    def _io_structs(self) -> dict[str, Stage]:
-        """Struct name -> the stage whose entry reads it (the first, when shared)."""
-        out: dict[str, Stage] = {}
-        for e in self.p.entry_points:
-            if e.input is not None and isinstance(e.input.type, StructType):
-                out.setdefault(e.input.type.name, e.stage)
-            if e.stage is Stage.VERTEX and isinstance(e.return_type, StructType):
-                out.setdefault(e.return_type.name, Stage.VERTEX)
-        return out
-
     def _out_binding(self) -> int:
         binding = len(self.p.uniforms) + 2 * len(self.p.textures)
         used = {u.binding for u in self.p.uniforms}
@@ -616,7 +642,7 @@ class _Module:
             )
         return binding
 
-    def _struct(self, s: StructType, io: Stage | None) -> Emitted:
+    def _struct(self, s: StructType) -> Emitted:
         w = Writer()
         w.line(f"struct {self.struct_names[s.name]} {{")
         w.indent()
@@ -626,7 +652,7 @@ class _Module:
             attrs = ""
             if f.builtin is not None:
                 attrs = f"@builtin({io_builtins.get(f.builtin, f.builtin)}) "
-            elif s.kind is StructKind.ATTRIBUTES or (io is not None and s.kind is not StructKind.VARYINGS):
+            elif s.kind is StructKind.ATTRIBUTES:
                 # vertex inputs: location = field index (docs/conventions.md)
                 attrs = f"@location({i}) "
             elif s.kind is StructKind.VARYINGS:
@@ -645,29 +671,42 @@ class _Module:
         name = self.struct_names[u.name]
         w.line(f"struct {name} {{", u.span)
         w.indent()
-        # Natural WGSL layout, checked against the IR's offsets; `@size` pads only on mismatch.
-        lines: list[tuple[str, str, Span]] = []
-        pos, prev = 0, -1
-        for i, f in enumerate(u.fields):
+        # Natural WGSL layout, checked against the IR's offsets. Where they differ, explicit u32
+        # members pad the gap: they land at the same offsets in std140 too, where `@size` is
+        # dropped by naga's GLSL output (the wgpu GL adapter).
+        members: list[tuple[str, Span]] = []  # one line per WGSL member
+        taken = {self.field_names.get((u.type.name, f.name), f.name) for f in u.fields}
+        pads = 0
+        pos = 0
+        for f in u.fields:
             align, size = wgsl_align_size(f.type)
             natural = -(-pos // align) * align
             if f.wgsl_offset != natural:
-                if i == 0 or f.wgsl_offset < natural or f.wgsl_offset % align:
+                if f.wgsl_offset < natural or f.wgsl_offset % align or (f.wgsl_offset - pos) % 4:
                     raise ValueError(
                         f"uniform {u.name}.{f.name}: offset {f.wgsl_offset} is not reachable in WGSL"
                     )
-                prev_off = u.fields[prev].wgsl_offset
-                lines[prev] = (f"@size({f.wgsl_offset - prev_off}) " + lines[prev][0], *lines[prev][1:])
-            fname = (
-                self.field_names[(u.type.name, f.name)]
-                if (u.type.name, f.name) in self.field_names
-                else f.name
-            )
-            note = "  // bool, read as != 0u" if _has_bool(f.type) else ""
-            lines.append(("", f"{fname}: {self.type(f.type, uniform=True)},{note}", f.span))
-            pos, prev = f.wgsl_offset + size, i
-        for attrs, text, span in lines:
-            w.line(attrs + text, span)
+                for _ in range(pos, f.wgsl_offset, 4):
+                    pad = f"_pad{pads}"
+                    while pad in taken:
+                        pad += "_"
+                    taken.add(pad)
+                    pads += 1
+                    members.append((f"{pad}: u32,  // padding to the IR's offset", u.span))
+            fname = self.field_names.get((u.type.name, f.name), f.name)
+            cols = self.columns.get((u.type.name, f.name))
+            if cols is not None:
+                # same bytes as mat2x2<f32> (two 8-aligned vec2), but naga's GLSL output lays
+                # a uniform mat2 out with std140's 16-byte column stride (gfx-rs/wgpu#4371)
+                col_t = self.type(Vector(Kind.FLOAT, 2))
+                members.append((f"{cols[0]}: {col_t},  // {fname}: mat2x2<f32>, by columns", f.span))
+                members.append((f"{cols[1]}: {col_t},", f.span))
+            else:
+                note = "  // bool, read as != 0u" if _has_bool(f.type) else ""
+                members.append((f"{fname}: {self.type(f.type, uniform=True)},{note}", f.span))
+            pos = f.wgsl_offset + size
+        for text, span in members:
+            w.line(text, span)
         w.dedent()
         w.line("}", u.span)
         w.line(f"@group(0) @binding({u.binding}) var<uniform> {self.instances[u.name]}: {name};", u.span)
@@ -805,17 +844,17 @@ class _FnWriter:
         self.w = Writer()
         self.scopes = _analyze(body, [p[0] for p in params])
         self.names = _Names(mod.names.taken)
-        self.local: dict[str, str] = {}
         self.params: list[tuple[str, str, Type, Span]] = []  # (wgsl param, local, type, span)
-        for name, t, span in params:
-            mapped = self.names.claim(name)
-            self.local[name] = mapped
-            pname = self.names.claim(f"{mapped}_in") if name in self.scopes.assigned else mapped
-            self.params.append((pname, mapped, t, span))
+        wanted = [p[0] for p in params]
         for s in _walk(body):
             var = s.name if isinstance(s, Declare) else s.var if isinstance(s, ForRange) else None
-            if var is not None and var not in self.local:
-                self.local[var] = self.names.claim(var)
+            if var is not None and var not in wanted:
+                wanted.append(var)
+        self.local = self.names.claim_all(wanted)
+        for name, t, span in params:
+            mapped = self.local[name]
+            pname = self.names.claim(f"{mapped}_in") if name in self.scopes.assigned else mapped
+            self.params.append((pname, mapped, t, span))
 
     def emit(self, name: str, ret: str, span: Span) -> Emitted:
         w, m = self.w, self.m
@@ -944,46 +983,82 @@ class _FnWriter:
             self.store(target, self.expr(value).text, span)
 
     def store(self, target: Expr, value: str, span: Span) -> None:
-        if (
-            isinstance(target, FieldAccess)
-            and self.m.is_uniform_struct(target.base.type)
-            and _has_bool(target.type)
-        ):
-            # a local copy of a uniform block keeps its bools as u32
-            one = self.m.splat(_int_text(1, Kind.UINT), _uint_shape(target.type))
-            value = f"select({self.m.zero_u(target.type)}, {one}, {value})"
-        self.w.line(f"{self.lvalue(target)} = {value};", span)
+        special = self._stored_field(target)
+        if special is None:
+            self.w.line(f"{self.lvalue(target)} = {value};", span)
+            return
+        # A local copy of a uniform block keeps the buffer's representation (bools as u32,
+        # mat2 as columns). A store into such a field goes through a temporary of its value type.
+        m = self.m
+        if special is not target:
+            tmp = self.names.claim("field")
+            self.w.line(f"var {tmp}: {m.type(special.type)} = {self.expr(special).text};", span)
+            self.store(_replace(target, special, _Text(tmp, special.type)), value, span)
+            self.store(special, tmp, span)
+            return
+        base = self.lvalue(special.base)
+        if m.stored_as(special.base.type, special.field, special.type) == "u32":
+            one = m.splat(_int_text(1, Kind.UINT), _uint_shape(special.type))
+            field = m.field(special.base.type, special.field)
+            self.w.line(f"{base}.{field} = select({m.zero_u(special.type)}, {one}, {value});", span)
+            return
+        cols = m.columns[(special.base.type.name, special.field)]  # type: ignore[union-attr]
+        if not re.fullmatch(r"\w+", value):
+            tmp = self.names.claim("matrix")
+            self.w.line(f"let {tmp}: {m.type(special.type)} = {value};", span)
+            value = tmp
+        for c, col in enumerate(cols):
+            self.w.line(f"{base}.{col} = {value}[{c}];", span)
+
+    def _stored_field(self, t: Expr) -> FieldAccess | None:
+        """The outermost field on the lvalue chain whose buffer form differs from its value."""
+        found, above = None, None
+        while isinstance(t, (FieldAccess, Swizzle, Index, _Component)):
+            if isinstance(t, FieldAccess) and self.m.stored_as(t.base.type, t.field, t.type):
+                # a constant column of a by-columns mat2 is a plain member
+                if not (isinstance(above, Index) and self._column_member(above) is not None):
+                    found = t
+            above, t = t, t.base
+        return found
 
     def swizzle_store(self, target: Swizzle, value: Expr, span: Span) -> None:
         base, comps = target.base, target.components
-        if len(comps) == 1 and not isinstance(base, Swizzle):
+        while isinstance(base, Swizzle):  # `v.xz.y = s` stores to v.z
+            comps = tuple(base.components[c] for c in comps)
+            base = base.base
+        if len(comps) == 1:
             self.store(_Component(base, comps[0]), self.expr(value).text, span)
             return
         # WGSL has no swizzle stores: rebuild the whole vector. Every read happens before the
         # store, so `v.xy = v.yx` and an indexed base (`m[i].xz = w`) stay correct.
-        if _is_simple(value):
-            v = self.expr(value)
-        else:
+        parts = self._components(value, len(comps))
+        if parts is None:
             tmp = self.names.claim("swizzled")
             self.w.line(f"let {tmp}: {self.m.type(value.type)} = {self.expr(value).text};", span)
-            v = _primary(tmp)
-        vtext = _wrap(v, P_PRIMARY)
+            scalar = isinstance(value.type, Scalar)  # `v.xy = s` splats
+            parts = [tmp if scalar else f"{tmp}.{_LETTERS[k]}" for k in range(len(comps))]
         old = _wrap(self.expr(base), P_PRIMARY)
-        parts = []
-        for i in range(width(base.type)):
-            if i in comps:
-                k = comps.index(i)
-                parts.append(f"{vtext}.{_LETTERS[k]}" if len(comps) > 1 else vtext)
-            else:
-                parts.append(f"{old}.{_LETTERS[i]}")
-        rebuilt = f"{self.m.type(base.type)}({', '.join(parts)})"
-        if isinstance(base, Swizzle):
-            # a swizzle of a swizzle: fold into a store to the inner swizzle
-            self.swizzle_store(base, _Raw(rebuilt, base.type), span)
-        else:
-            self.store(base, rebuilt, span)
+        rebuilt = [
+            parts[comps.index(i)] if i in comps else f"{old}.{_LETTERS[i]}" for i in range(width(base.type))
+        ]
+        self.store(base, f"{self.m.type(base.type)}({', '.join(rebuilt)})", span)
+
+    def _components(self, value: Expr, n: int) -> list[str] | None:
+        """Per-component texts of `value` when they are cheap to write separately."""
+        if (
+            isinstance(value, Construct)
+            and len(value.args) == n
+            and all(isinstance(a.type, Scalar) for a in value.args)
+        ):
+            if all(_is_simple(a) for a in value.args):
+                return [_arg(self.expr(a)) for a in value.args]
+        if _is_simple(value):
+            return [self.expr(_ComponentOf(value, k)).text for k in range(n)]
+        return None
 
     def lvalue(self, t: Expr) -> str:
+        if isinstance(t, _Text):
+            return t.text
         if isinstance(t, _Component):
             return f"{self.lvalue(t.base)}.{_LETTERS[t.index]}"
         if isinstance(t, (Local, StageInput)):
@@ -991,14 +1066,17 @@ class _FnWriter:
         if isinstance(t, FieldAccess):
             return f"{self.lvalue(t.base)}.{self.m.field(t.base.type, t.field)}"
         if isinstance(t, Index):
-            return f"{self.lvalue(t.base)}[{self.expr(t.index).text}]"
+            col = self._column_member(t)
+            if col is not None:
+                return f"{self.lvalue(t.base.base)}.{col}"  # type: ignore[union-attr]
+            return f"{self.lvalue(t.base)}[{self.index(t.index)}]"
         raise TypeError(f"{t!r} is not assignable")
 
     # -- expressions --------------------------------------------------------------------------
     def expr(self, e: Expr) -> _E:
         m = self.m
-        if isinstance(e, _Raw):
-            return _primary(e.text)
+        if isinstance(e, _ComponentOf):
+            return self.swizzle(Swizzle(e.base, (e.index,), Scalar(_kind(e.base.type))))
         if isinstance(e, Literal):
             assert isinstance(e.type, Scalar), "literals are scalars"
             text = _scalar_literal(e.value, e.type.kind)
@@ -1010,14 +1088,24 @@ class _FnWriter:
         if isinstance(e, TextureRef):
             return _primary(m.textures[e.name][0])
         if isinstance(e, FieldAccess):
-            text = f"{_wrap(self.expr(e.base), P_PRIMARY)}.{m.field(e.base.type, e.field)}"
-            if m.is_uniform_struct(e.base.type) and _has_bool(e.type):
+            base = _wrap(self.expr(e.base), P_PRIMARY)
+            stored = m.stored_as(e.base.type, e.field, e.type)
+            if stored == "columns":
+                cols = m.columns[(e.base.type.name, e.field)]  # type: ignore[union-attr]
+                return _call(m.type(e.type), [_primary(f"{base}.{c}") for c in cols])
+            text = f"{base}.{m.field(e.base.type, e.field)}"
+            if stored == "u32":
                 return _E(f"{text} != {m.zero_u(e.type)}", P_REL, "!=")
             return _primary(text)
+        if isinstance(e, _Text):
+            return _primary(e.text)
         if isinstance(e, Swizzle):
             return self.swizzle(e)
         if isinstance(e, Index):
-            return _primary(f"{_wrap(self.expr(e.base), P_PRIMARY)}[{self.expr(e.index).text}]")
+            col = self._column_member(e)
+            if col is not None:  # blk.m2[1] reads the member that holds column 1
+                return _primary(f"{_wrap(self.expr(e.base.base), P_PRIMARY)}.{col}")  # type: ignore[union-attr]
+            return _primary(f"{_wrap(self.expr(e.base), P_PRIMARY)}[{self.index(e.index)}]")
         if isinstance(e, Unary):
             return self.unary(e)
         if isinstance(e, Binary):
@@ -1034,10 +1122,32 @@ class _FnWriter:
             return self.convert(e)
         raise TypeError(f"unknown expression {e!r}")
 
+    def _column_member(self, e: Index) -> str | None:
+        """For `u.m2[k]` with a constant k and m2 stored by columns: the member's name."""
+        b = e.base
+        if isinstance(b, FieldAccess) and isinstance(e.index, Literal):
+            if self.m.stored_as(b.base.type, b.field, b.type) == "columns":
+                cols = self.m.columns[(b.base.type.name, b.field)]  # type: ignore[union-attr]
+                k = int(e.index.value)
+                if 0 <= k < len(cols):
+                    return cols[k]
+        return None
+
+    def index(self, i: Expr) -> str:
+        # a constant index reads best bare (`m[1]`); WGSL takes the abstract int as it is
+        if isinstance(i, Literal) and not isinstance(i.value, bool) and 0 <= int(i.value) < 2**31:
+            return str(int(i.value))
+        return self.expr(i).text
+
     def swizzle(self, e: Swizzle) -> _E:
-        base = self.expr(e.base)
-        letters = "".join(_LETTERS[c] for c in e.components)
-        if isinstance(e.base.type, Scalar):  # `f.xxx`: WGSL cannot swizzle a scalar
+        comps = e.components
+        inner = e.base
+        while isinstance(inner, Swizzle) and not isinstance(inner.base.type, Scalar):
+            comps = tuple(inner.components[c] for c in comps)  # v.xy.x is v.x
+            inner = inner.base
+        base = self.expr(inner)
+        letters = "".join(_LETTERS[c] for c in comps)
+        if isinstance(inner.type, Scalar):  # `f.xxx`: WGSL cannot swizzle a scalar
             return base if len(letters) == 1 else _call(self.m.type(e.type), [base])
         return _primary(f"{_wrap(base, P_PRIMARY)}.{letters}")
 
@@ -1098,6 +1208,10 @@ class _FnWriter:
             return e
         if isinstance(node, Literal):
             return _primary(_int_text(int(node.value), Kind.UINT))
+        if isinstance(node, Construct) and all(isinstance(a, Literal) for a in node.args):
+            # a constant vector of shift amounts: spell it unsigned directly
+            lits = ", ".join(_int_text(int(a.value), Kind.UINT) for a in node.args)  # type: ignore[union-attr]
+            return _primary(f"{self.m.type(Vector(Kind.UINT, width(t)))}({lits})")
         target = Scalar(Kind.UINT) if isinstance(t, Scalar) else Vector(Kind.UINT, width(t))
         return _call(self.m.type(target), [e])
 
@@ -1279,12 +1393,34 @@ class _Component:
 
 
 @dataclass(frozen=True)
-class _Raw:
-    """An internal expression: already-written WGSL text of a known type."""
+class _Text:
+    """An internal expression or place: already-written WGSL of a known type."""
 
     text: str
     type: Type
     span: Span = NO_SPAN
+
+
+def _replace(t: Expr, old: Expr, new: Expr) -> Expr:
+    """`t` (an lvalue chain) with the node `old` replaced by `new`."""
+    if t is old:
+        return new
+    if isinstance(t, (FieldAccess, Swizzle, Index, _Component)):
+        return replace(t, base=_replace(t.base, old, new))
+    return t
+
+
+@dataclass(frozen=True)
+class _ComponentOf:
+    """An internal expression: component `index` of vector expression `base`."""
+
+    base: Expr
+    index: int
+    span: Span = NO_SPAN
+
+
+def _kind(t: Type) -> Kind:
+    return t.kind if isinstance(t, (Scalar, Vector)) else Kind.FLOAT
 
 
 # ---------------------------------------------------------------------------------------------
@@ -1293,3 +1429,22 @@ class _Raw:
 def emit_wgsl(program: Program) -> Emitted:
     """One WGSL module with every entry point of `program`, with a per-line source map."""
     return _Module(program).emit()
+
+
+def wgsl_interface_names(program: Program) -> dict[str, dict[str, str]]:
+    """The WGSL names of everything a runtime or engine binds, keyed by the IR's names.
+
+    They equal the IR's names unless one collides with a WGSL keyword or reserved word
+    (`type` -> `type_`); reflection should read them from here rather than assume.
+    """
+    m = _Module(program)
+    return {
+        "entries": dict(m.entries),
+        "bodies": dict(m.bodies),
+        "textures": {t: v for t, (v, _) in m.textures.items()},
+        "samplers": {t: smp for t, (_, smp) in m.textures.items()},
+        "uniform_instances": dict(m.instances),
+        "uniform_structs": {u.name: m.struct_names[u.name] for u in program.uniforms},
+        "out_data": dict(m.out_data),  # WGSL element type -> storage variable
+        "uniform_columns": {f"{s}.{f}": ",".join(c) for (s, f), c in m.columns.items()},
+    }

@@ -2,7 +2,7 @@
 
 naga checks the module when it is created (wgpu-py raises `GPUValidationError` right there;
 `get_compilation_info` is not implemented by wgpu-native and is never needed). What naga does
-not see is the pipeline level: vertex attributes against the vertex layout, vertex outputs
+not see is the pipeline level: vertex input formats and counts, vertex outputs
 against fragment inputs, workgroup sizes against device limits. So, by default, one pipeline
 per entry point is also created: compute entries get a compute pipeline; a fragment entry is
 paired with the module's vertex entry that produces its input struct (else with a generated
@@ -14,11 +14,13 @@ Errors come back as `Diagnostic(code="E901", message="naga: ...")` at the DSL sp
 emitted line maps to (`Emitted.source_map`).
 
 One adapter/device per process. `configure_backends()` must run before the first validation
-when moderngl shares the process (wgpu's GL adapter makes its own EGL context current).
+when moderngl shares the process (wgpu's GL adapter makes its own EGL context current); the
+environment variable SHADERKIT_WGPU_BACKENDS (e.g. "GL" or "Vulkan") does the same.
 """
 
 from __future__ import annotations
 
+import os
 import re
 import time
 from collections.abc import Sequence
@@ -32,6 +34,7 @@ __all__ = [
     "NagaUnavailable",
     "ValidationStats",
     "adapter_summary",
+    "clear_cache",
     "configure_backends",
     "get_device",
     "parse_naga_error",
@@ -77,6 +80,7 @@ class ValidationStats:
     module_s: float = 0.0
     pipelines: int = 0
     pipeline_s: float = 0.0
+    cache_hits: int = 0
     last_s: float = 0.0
 
 
@@ -92,7 +96,14 @@ class _State:
 
 _STATE = _State()
 
-_BACKEND_NAMES = {"vulkan": "Vulkan", "gl": "GL", "opengl": "GL", "gles": "GL", "metal": "Metal", "dx12": "DX12"}
+_BACKEND_NAMES = {
+    "vulkan": "Vulkan",
+    "gl": "GL",
+    "opengl": "GL",
+    "gles": "GL",
+    "metal": "Metal",
+    "dx12": "DX12",
+}
 
 
 def configure_backends(backends: Sequence[str] = ("Vulkan",)) -> None:
@@ -120,6 +131,9 @@ def get_device() -> Any:
         return _STATE.device
     if _STATE.error is not None:
         raise NagaUnavailable(_STATE.error)
+    env = os.environ.get("SHADERKIT_WGPU_BACKENDS")
+    if env and not _STATE.configured:
+        configure_backends([b.strip() for b in env.split(",") if b.strip()])  # e.g. "GL" in CI
     t0 = time.perf_counter()
     try:
         import wgpu
@@ -177,28 +191,70 @@ def _backend_type() -> str:
 
 
 def validate_wgsl(emitted: Emitted, *, pipelines: bool = True) -> list[Diagnostic]:
-    """naga's verdict on `emitted.text`; empty when the module (and its pipelines) are valid."""
+    """naga's verdict on `emitted.text`; empty when the module (and its pipelines) are valid.
+
+    Verdicts are cached per text within the process (a test suite validates the same module
+    many times; lavapipe spends ~100 ms compiling a big pipeline), then mapped through
+    `emitted`'s own source map each time.
+    """
+    t0 = time.perf_counter()
+    key = (emitted.text, pipelines)
+    failures = _VERDICTS.get(key)
+    if failures is None:
+        failures = _run(emitted.text, pipelines)
+        if len(_VERDICTS) >= 512:
+            _VERDICTS.clear()
+        _VERDICTS[key] = failures
+    else:
+        _STATE.stats.cache_hits += 1
+    diags = [_diagnostic(f, emitted) for f in failures]
+    _STATE.stats.last_s = time.perf_counter() - t0
+    return diags
+
+
+@dataclass(frozen=True)
+class _Failure:
+    message: str  # wgpu's error text
+    entry: _Entry | None = None  # set for pipeline errors
+
+
+_VERDICTS: dict[tuple[str, bool], list[_Failure]] = {}
+
+
+def clear_cache() -> None:
+    """Forget cached verdicts (for timing, or after `configure_backends` in a fresh process)."""
+    _VERDICTS.clear()
+
+
+def _run(text: str, pipelines: bool) -> list[_Failure]:
     device = get_device()
     import wgpu
 
     st = _STATE.stats
     t0 = time.perf_counter()
     try:
-        module = device.create_shader_module(code=emitted.text, label=LABEL)
+        module = device.create_shader_module(code=text, label=LABEL)
     except wgpu.GPUError as exc:
+        return [_Failure(_message(exc))]
+    finally:
         st.modules += 1
         st.module_s += time.perf_counter() - t0
-        st.last_s = time.perf_counter() - t0
-        return [parse_naga_error(_message(exc), emitted)]
-    st.modules += 1
-    st.module_s += time.perf_counter() - t0
-    diags: list[Diagnostic] = []
-    if pipelines:
-        t1 = time.perf_counter()
-        diags = _check_pipelines(device, module, emitted)
+    if not pipelines:
+        return []
+    t1 = time.perf_counter()
+    try:
+        return _check_pipelines(device, module, text)
+    finally:
         st.pipeline_s += time.perf_counter() - t1
-    st.last_s = time.perf_counter() - t0
-    return diags
+
+
+def _diagnostic(f: _Failure, emitted: Emitted) -> Diagnostic:
+    d = parse_naga_error(f.message, emitted)
+    if f.entry is not None and (d.span is NO_SPAN or not _HEAD.search(f.message)):
+        # pipeline errors carry no WGSL location: blame the entry point
+        d.span = _span_for_line(emitted, f.entry.line)
+        d.notes.insert(0, f"while creating a {f.entry.stage} pipeline for entry point {f.entry.name!r}")
+    return d
 
 
 def _message(exc: BaseException) -> str:
@@ -251,8 +307,10 @@ def _summary(lines: list[str]) -> str:
                 return s[len(prefix) :].strip()
         if s.startswith("Shader ") and "error:" in s:
             return s.split("error:", 1)[1].strip()
-    meaningful = [t.strip() for t in lines if t.strip() and not t.strip().startswith(("Validation Error", "Caused by", "In wgpu"))]
-    return meaningful[0] if meaningful else "invalid WGSL"
+    # a pipeline error: wgpu's cause chain, one indented line per level, the innermost last
+    chain = [t.strip() for t in lines if t.strip()]
+    chain = [t for t in chain if not t.startswith(("Validation Error", "Caused by", "In wgpu"))]
+    return ": ".join(chain) if chain else "invalid WGSL"
 
 
 def _details(lines: list[str], summary: str) -> list[str]:
@@ -385,14 +443,13 @@ def _vertex_format(type_: str) -> str | None:
     return f"{base}x{n}" if n else base
 
 
-def _check_pipelines(device: Any, module: Any, emitted: Emitted) -> list[Diagnostic]:
+def _check_pipelines(device: Any, module: Any, text: str) -> list[_Failure]:
     import wgpu
 
-    text = emitted.text
     entries = _entries(text)
     structs = _structs(text)
     target = "rgba16float" if _backend_type() == "OpenGL" else "rgba32float"  # GL cannot render to f32
-    diags: list[Diagnostic] = []
+    failures: list[_Failure] = []
     vertex_by_output = {e.ret: e for e in entries if e.stage == "vertex"}
     paired: set[str] = set()
 
@@ -402,11 +459,7 @@ def _check_pipelines(device: Any, module: Any, emitted: Emitted) -> list[Diagnos
             st.pipelines += 1
             make()
         except wgpu.GPUError as exc:
-            d = parse_naga_error(_message(exc), emitted)
-            if d.span is NO_SPAN or not _HEAD.search(_message(exc)):
-                d.span = _span_for_line(emitted, entry.line)
-                d.notes.insert(0, f"while creating a {entry.stage} pipeline for entry point {entry.name!r}")
-            diags.append(d)
+            failures.append(_Failure(_message(exc), entry))
 
     def vertex_state(entry: _Entry) -> dict:
         buffers = []
@@ -444,7 +497,7 @@ def _check_pipelines(device: Any, module: Any, emitted: Emitted) -> list[Diagnos
             fs = device.create_shader_module(code=_STUB_FRAGMENT, label="stub")
             attempt(e, lambda e=e, fs=fs: device.create_render_pipeline(
                 layout="auto", vertex=vertex_state(e), fragment=fragment_state(fs, "f")))  # fmt: skip
-    return diags
+    return failures
 
 
 _STUB_FRAGMENT = "@fragment fn f() -> @location(0) vec4<f32> { return vec4<f32>(0.0); }\n"
@@ -456,7 +509,9 @@ def _stub_vertex(inputs: list[_IOVar]) -> str:
     for i, var in enumerate(inputs):
         if var.location is None:
             continue
-        attrs = " ".join(a for a in re.findall(r"@\w+(?:\([^)]*\))?", var.attrs) if not a.startswith("@builtin"))
+        attrs = " ".join(
+            a for a in re.findall(r"@\w+(?:\([^)]*\))?", var.attrs) if not a.startswith("@builtin")
+        )
         members.append(f"{attrs} v{i}: {var.type},")
     body = "\n    ".join(members)
     return f"struct O {{\n    {body}\n}}\n@vertex fn v() -> O {{ var o: O; return o; }}\n"
