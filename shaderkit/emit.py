@@ -35,8 +35,8 @@ def emit_target(program: Program, target: str) -> list[Output]:
         from shaderkit.backends.glsl import emit_glsl
 
         return [
-            Output(target, f"{program.effect}.{e.name}.{target}.{e.stage.extension}", emit_glsl(program, e.name, target),
-                   e.name, e.stage.value)
+            Output(target, f"{program.effect}.{e.name}.{target}.{e.stage.extension}",
+                   emit_glsl(program, e.name, target), e.name, e.stage.value)
             for e in program.entry_points
             if supports(target, e)
         ]

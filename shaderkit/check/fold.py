@@ -257,10 +257,11 @@ def fold_unary(e: ir.Unary) -> ir.Expr:
     kind = _kind(e.type)
     if e.op is ir.UnaryOp.NOT:
         return to_ir(not a, e.type, e.span)
-    if e.op is ir.UnaryOp.NEG:
-        fn = (lambda x: _norm(-x, kind))
-    else:
-        fn = (lambda x: _norm(~x, kind))
+    neg = e.op is ir.UnaryOp.NEG
+
+    def fn(x):
+        return _norm(-x if neg else ~x, kind)
+
     r = tuple(_zip(fn, c) for c in a) if _is_matrix_value(a) else _zip(fn, a)
     return to_ir(r, e.type, e.span)
 

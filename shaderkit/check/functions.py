@@ -944,7 +944,7 @@ class FunctionChecker(ExprContext):
             given[kw.name] = (kw.value, kw.value.span)
         bindings: dict[str, ir.Expr] = {}
         values: list[ir.Expr] = []
-        for pname, ptype, default, pspan in params:
+        for pname, ptype, default, _ in params:
             if pname not in given:
                 if default is None:
                     self.bail("E054", f"`{sym.decl.name}` is missing argument `{pname}`", e.span)

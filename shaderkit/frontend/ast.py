@@ -7,7 +7,6 @@ Constructs that Python has and the language refuses (lambda, try, comprehensions
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Union
 
 from shaderkit.diagnostics import Span
 
@@ -133,10 +132,10 @@ class Unsupported:
     hint: str | None = None
 
 
-Expr = Union[
-    Name, Number, Str, Const, Attribute, Subscript, Call, BinOp, UnaryOp, BoolOp, Compare, IfExp, Tuple,
-    List, Unsupported,
-]
+Expr = (
+    Name | Number | Str | Const | Attribute | Subscript | Call | BinOp | UnaryOp | BoolOp |
+    Compare | IfExp | Tuple | List | Unsupported
+)
 
 # ---- statements --------------------------------------------------------------------------------
 
@@ -270,10 +269,10 @@ class UnsupportedStmt:
     hint: str | None = None
 
 
-Stmt = Union[
-    Assign, AnnAssign, AugAssign, ExprStmt, Pass, Break, Continue, Return, If, While, For, FunctionDef,
-    ClassDef, ImportFrom, UnsupportedStmt,
-]
+Stmt = (
+    Assign | AnnAssign | AugAssign | ExprStmt | Pass | Break | Continue | Return | If | While |
+    For | FunctionDef | ClassDef | ImportFrom | UnsupportedStmt
+)
 
 
 @dataclass

@@ -506,7 +506,8 @@ def parse_module(text: str, path: str) -> ast.Module:
         )
     if "\x00" in text:
         line = text[: text.index("\x00")].count("\n") + 1
-        raise ShaderkitError([Diagnostic("E001", "syntax error: NUL character in source", Span(path, line, 1, line, 2))])
+        span = Span(path, line, 1, line, 2)
+        raise ShaderkitError([Diagnostic("E001", "syntax error: NUL character in source", span)])
     src = text if text.endswith("\n") else text + "\n"
     try:
         tree = _parser().parse(src)

@@ -14,7 +14,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from enum import Enum
-from typing import Union
 
 from shaderkit.diagnostics import NO_SPAN, Span
 from shaderkit.ir.types import StructType, Type
@@ -213,26 +212,13 @@ class Convert:
     span: Span = NO_SPAN
 
 
-Expr = Union[
-    Literal,
-    Local,
-    UniformRef,
-    TextureRef,
-    StageInput,
-    FieldAccess,
-    Swizzle,
-    Index,
-    Unary,
-    Binary,
-    Select,
-    Call,
-    BuiltinCall,
-    Construct,
-    Convert,
-]
+Expr = (
+    Literal | Local | UniformRef | TextureRef | StageInput | FieldAccess | Swizzle | Index |
+    Unary | Binary | Select | Call | BuiltinCall | Construct | Convert
+)
 
 # An assignable place: a Local, or a FieldAccess / Swizzle / Index over one.
-LValue = Union[Local, FieldAccess, Swizzle, Index]
+LValue = Local | FieldAccess | Swizzle | Index
 
 # ---------------------------------------------------------------------------------------------
 # Statements
@@ -312,7 +298,7 @@ class Discard:
     span: Span = NO_SPAN
 
 
-Stmt = Union[Declare, Assign, If, ForRange, While, Break, Continue, Return, Discard]
+Stmt = Declare | Assign | If | ForRange | While | Break | Continue | Return | Discard
 
 # ---------------------------------------------------------------------------------------------
 # Module level
