@@ -9,6 +9,7 @@ from pathlib import Path
 from shaderkit.compiler import check_program, load_modules, option_decls
 from shaderkit.diagnostics import Diagnostic, ShaderkitError, Span
 from shaderkit.emit import ALL_TARGETS, GLSL_TARGETS, Output, emit_target
+from shaderkit.interface import interface_diagnostics
 from shaderkit.ir.nodes import Program
 from shaderkit.reflect import reflect
 
@@ -17,6 +18,13 @@ from shaderkit.reflect import reflect
 class EntryPointInfo:
     name: str
     stage: str
+
+
+def checked_interface(program: Program) -> Program:
+    diags = interface_diagnostics(program)
+    if diags:
+        raise ShaderkitError(diags)
+    return program
 
 
 def option_space(decls) -> list[dict[str, object]]:
@@ -42,7 +50,7 @@ class Effect:
         self.path = path
         self.include = list(include or [])
         self.modules = load_modules(text, path, self.include)
-        self.program: Program = check_program(self.modules, options)
+        self.program: Program = checked_interface(check_program(self.modules, options))
         self.options = dict(self.program.options)
         self._outputs: dict[str, list[Output]] = {}
 
@@ -66,7 +74,7 @@ class Effect:
         merged = {**self.options, **options}
         e = Effect.__new__(Effect)
         e.path, e.include, e.modules = self.path, self.include, self.modules
-        e.program = check_program(self.modules, merged)
+        e.program = checked_interface(check_program(self.modules, merged))
         e.options = dict(e.program.options)
         e._outputs = {}
         return e

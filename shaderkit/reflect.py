@@ -52,7 +52,10 @@ def entry_reflection(e: EntryPoint) -> dict:
 
 
 def reflect(program: Program) -> dict:
+    from shaderkit.backends.wgsl import wgsl_interface_names
+
     rs = program.render_state
+    samplers = wgsl_interface_names(program)["samplers"]
     return {
         "effect": program.effect,
         "source": program.path,
@@ -77,7 +80,7 @@ def reflect(program: Program) -> dict:
         "textures": [
             {"name": t.name, "filter": t.filter, "wrap": t.wrap, "gl_unit": t.unit, "glsl450_binding": t.vk_binding,
              "wgsl_texture_binding": t.wgsl_texture_binding, "wgsl_sampler_binding": t.wgsl_sampler_binding,
-             "wgsl_sampler_name": f"{t.name}_sampler"}
+             "wgsl_sampler_name": samplers.get(t.name, f"{t.name}_sampler")}
             for t in program.textures
         ],
         "render_state": {"blend": rs.blend, "depth_test": rs.depth_test, "depth_write": rs.depth_write,
