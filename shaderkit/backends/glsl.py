@@ -12,10 +12,11 @@ from __future__ import annotations
 import math
 import re
 import struct
-from collections.abc import Collection, Iterable, Iterator
+from collections.abc import Callable, Collection, Iterable, Iterator
 from dataclasses import dataclass, fields, is_dataclass
 from enum import Enum
 from functools import cache
+from typing import TypeVar
 
 from shaderkit.backends.common import Emitted, Writer
 from shaderkit.diagnostics import NO_SPAN, Diagnostic, ShaderkitError, Span
@@ -33,6 +34,8 @@ from shaderkit.ir.types import (
     kind_of,
 )
 from shaderkit.targets import load_table
+
+_T = TypeVar("_T")
 
 __all__ = ["PROFILES", "emit_glsl", "emit_glsl_all", "glsl_identifier", "glsl_name"]
 
@@ -297,6 +300,15 @@ def _collect_struct(t: Type, seen: set[str], out: list[StructType]) -> None:
         out.append(t)  # after its field types: dependencies first
 
 
+def _per_program(program: ir.Program, key: tuple, compute: Callable[[], _T]) -> _T:
+    """Analyses that don't depend on the profile, computed once per program: the three
+    profiles (and every entry point) share them, which halves emitting all of them."""
+    cache = program.__dict__.setdefault("_glsl_analysis", {})
+    if key not in cache:
+        cache[key] = compute()
+    return cache[key]
+
+
 def _reach(program: ir.Program, entry: ir.EntryPoint) -> _Reach:
     funcs = [program.function(n) for n in entry.functions]
     bodies = [f.body for f in funcs] + [entry.body]
@@ -432,11 +444,17 @@ def _f32(x: float) -> float:
 
 
 def _float_literal(v: float) -> str:
+    # cached by bit pattern: 0.0 == -0.0 as keys, but they print differently
+    return _float_literal_bits(struct.pack("<d", v))
+
+
+@cache
+def _float_literal_bits(bits: bytes) -> str:
     """The shortest decimal that reads back as the same float32 (GLSL's `float`): positional for
     exponents -4..6, else `1.5e+20` (as numpy prints a float32: past 7 digits a positional form
     would show zeros the value does not have). The front end hands over float32 values widened
     to doubles (0.35 arrives as 0.3499999940395355); any double is rounded to float32 first."""
-    v = float(v)
+    (v,) = struct.unpack("<d", bits)
     if not math.isfinite(v):
         raise ValueError(f"non-finite float literal {v!r} reached the GLSL backend")
     try:
@@ -725,7 +743,7 @@ class _GlslWriter:
         self.p = program
         self.e = entry
         self.d = d
-        self.reach = _reach(program, entry)
+        self.reach = _per_program(program, ("reach", entry.name), lambda: _reach(program, entry))
         wrapper = {"out_color": "out_color"} if entry.stage is ir.Stage.FRAGMENT else {}
         if entry.stage is ir.Stage.COMPUTE:
             wrapper = {"out_data": "out_data", "OutData": "OutData"}
@@ -863,7 +881,7 @@ class _GlslWriter:
         # A local must not hide a module-level name the body may use, nor a GLSL built-in
         # function (the writer itself calls some the user never wrote: `clamp` for `saturate`).
         reserved = self.d.keywords | self.d.functions
-        names = _local_names([n for n, _ in fn.params], fn.body)
+        names = _per_program(self.p, ("locals", id(fn.body)), lambda: _local_names([n for n, _ in fn.params], fn.body))
         taken = set(reserved) | self.g.visible()
         locals_ = _assign(names, reserved, taken)
         body = _BodyWriter(self.d, self.g, locals_, self.w, taken)

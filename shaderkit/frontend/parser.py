@@ -46,7 +46,7 @@ class _TooDeep(Exception):
 def _cache_path() -> str | bool:
     base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
     digest = hashlib.sha256(GRAMMAR_PATH.read_bytes()).hexdigest()[:16]
-    path = os.path.join(base, "shaderkit", f"grammar-{digest}.lark-cache")
+    path = os.path.join(base, "shaderkit", f"grammar-{digest}-v2.lark-cache")
     try:
         os.makedirs(os.path.dirname(path), exist_ok=True)
         return path
@@ -60,7 +60,7 @@ def _parser() -> Lark:
         parser="lalr",
         postlex=_Indenter(),
         start="file_input",
-        propagate_positions=True,
+        propagate_positions=False,  # spans come from tokens in the builder: 3x faster parsing
         maybe_placeholders=True,
     )
     try:
@@ -99,6 +99,7 @@ _UNSUPPORTED_EXPR = {
     "listcomp": ("list comprehension", None),
     "setcomp": ("comprehension", None),
     "dict_expr": ("dict/set literal", None),
+    "empty_dict": ("dict literal", None),
     "ellipsis": ("`...`", None),
     "imag": ("complex number literal", None),
     "slice": ("slice", "index one component or use a swizzle such as `v.xy`"),
@@ -117,15 +118,40 @@ class _Builder(Transformer):
         self.path = path
 
     def _span(self, meta, children=()) -> Span:
-        if not getattr(meta, "empty", True):
-            return Span(self.path, meta.line, meta.column, meta.end_line, meta.end_column)
+        """From the first positioned child to the last: tokens carry positions, AST nodes spans.
+
+        (lark's propagate_positions would do this for every rule, inlined ones included, and
+        triples the parse time; rules whose span starts with a keyword keep it with `!`.)"""
+        first = last = None
         for c in children:
-            s = getattr(c, "span", None)
-            if s is not None:
-                return s
-            if isinstance(c, Token):
-                return _tok_span(self.path, c)
-        return Span(self.path, 1, 1, 1, 1)
+            lo, hi = self._bounds(c)
+            if lo is not None:
+                first = first or lo
+                last = hi
+        if first is None:
+            return Span(self.path, 1, 1, 1, 1)
+        return first.to(last)
+
+    def _bounds(self, c) -> tuple[Span | None, Span | None]:
+        if isinstance(c, Token):
+            if c.line is None:
+                return None, None
+            s = _tok_span(self.path, c)
+            return s, s
+        if isinstance(c, Span):
+            return c, c
+        span = getattr(c, "span", None)
+        if isinstance(span, Span):
+            return span, span
+        if isinstance(c, (list, tuple)):
+            lo = hi = None
+            for x in c:
+                a, b = self._bounds(x)
+                if a is not None:
+                    lo = lo or a
+                    hi = b
+            return lo, hi
+        return None, None
 
     def __default__(self, data, children, meta):
         span = self._span(meta, children)
@@ -136,7 +162,7 @@ class _Builder(Transformer):
             what, hint = _UNSUPPORTED_EXPR[data]
             return ast.Unsupported(what, span, hint)
         if data in _PARTS_OF_UNSUPPORTED:
-            return None
+            return list(children)  # only the enclosing construct's span needs them
         raise AssertionError(f"grammar rule without a builder: {data}")
 
     # ---- module and statements ----
@@ -182,7 +208,8 @@ class _Builder(Transformer):
 
     @v_args(meta=True)
     def return_stmt(self, meta, c):
-        return ast.Return(c[0], self._span(meta, c))
+        value = c[1] if len(c) > 1 else None  # c[0] is the kept `return` keyword
+        return ast.Return(value, self._span(meta, c))
 
     @v_args(meta=True)
     def import_from(self, meta, c):
@@ -310,7 +337,7 @@ class _Builder(Transformer):
 
     @v_args(meta=True)
     def not_op(self, meta, c):
-        return ast.UnaryOp("not", c[0], self._span(meta, c))
+        return ast.UnaryOp("not", c[-1], self._span(meta, c))
 
     @v_args(meta=True)
     def comparison(self, meta, c):
@@ -407,8 +434,12 @@ class _Builder(Transformer):
         return ast.Str(value, self._span(meta, c))
 
     @v_args(meta=True)
+    def empty_list(self, meta, c):
+        return ast.List([], self._span(meta, c))
+
+    @v_args(meta=True)
     def list_expr(self, meta, c):
-        return ast.List([x for x in c if x is not None], self._span(meta, c))
+        return ast.List([x for x in c if x is not None and not isinstance(x, Token)], self._span(meta, c))
 
     @v_args(meta=True)
     def none(self, meta, c):
