@@ -143,3 +143,34 @@ def test_python_scoping_declares_before_the_branch():
     body = body_ir("if x > 0.0:\n    y = 1.0\nelse:\n    y = 2.0\nreturn y")
     assert isinstance(body[0], ir.Declare) and body[0].name == "y" and body[0].value is None
     assert isinstance(body[1], ir.If)
+
+
+def test_a_texture_only_a_pruned_branch_samples_is_not_bound():
+    src = (
+        "T = option(False)\n"
+        "tex = Texture2D()\n"
+        "class V(Varyings):\n    position: vec4 = builtin.position\n    uv: vec2\n"
+        "@fragment\ndef fs(v: V) -> vec4:\n    return sample(tex, v.uv) if T else vec4(1.0)\n"
+    )
+    off = compile_source(src, "t.py", {"T": False})
+    on = compile_source(src, "t.py", {"T": True})
+    assert (off.textures, off.entry("fs").textures) == ([], [])
+    assert [t.name for t in on.textures] == on.entry("fs").textures == ["tex"]
+
+
+def test_render_state_may_follow_an_option():
+    src = (
+        "OUTER = option(False)\n"
+        "state = RenderState(blend=\"alpha\" if OUTER else \"opaque\", depth_write=False if OUTER else True)\n"
+        "class V(Varyings):\n    position: vec4 = builtin.position\n"
+        "@fragment\ndef fs(v: V) -> vec4:\n    return vec4(1.0)\n"
+    )
+    inner = compile_source(src, "t.py").render_state
+    outer = compile_source(src, "t.py", {"OUTER": True}).render_state
+    assert (inner.blend, inner.depth_write, inner.queue) == ("opaque", True, "geometry")
+    assert (outer.blend, outer.depth_write, outer.queue) == ("alpha", False, "transparent")
+
+
+def test_a_module_of_helpers_only_is_checked_without_entry_points():
+    p = compile_source("def h(x: float) -> float:\n    return x * 2.0\n", "lib.py")
+    assert p.entry_points == [] and p.functions == []

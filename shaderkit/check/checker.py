@@ -221,8 +221,18 @@ class Checker:
         expr = self.const_expr(mod, value, want, f"module constant `{name}`")
         return ConstSym(expr, span) if expr is not None else None
 
-    def _keywords(self, call: ast.Call, allowed: dict[str, tuple], what: str) -> dict[str, object]:
-        """String/bool keyword arguments of Texture2D(...) / RenderState(...)."""
+    def _pick(self, mod: ModuleInfo, v: ast.Expr) -> ast.Expr | None:
+        """`"alpha" if OUTER else "opaque"`: the branch a constant condition (an option) takes."""
+        while isinstance(v, ast.IfExp):
+            cond = self.const_expr(mod, v.test, BOOL, "the condition")
+            if cond is None:
+                return None
+            v = v.body if F.value_of(cond) else v.orelse
+        return v
+
+    def _keywords(self, mod: ModuleInfo, call: ast.Call, allowed: dict[str, tuple], what: str) -> dict[str, object]:
+        """String/bool keyword arguments of Texture2D(...) / RenderState(...); each may be an
+        `a if OPTION else b` choice between constants."""
         out: dict[str, object] = {}
         if call.args:
             self.error("E023", f"`{what}` takes keyword arguments only", call.args[0].span,
@@ -233,7 +243,9 @@ class Checker:
                            suggest(kw.name, allowed) or "options: " + ", ".join(allowed))
                 continue
             choices = allowed[kw.name]
-            v = kw.value
+            v = self._pick(mod, kw.value)
+            if v is None:
+                continue
             if choices == (True, False):
                 if not (isinstance(v, ast.Const) and isinstance(v.value, bool)):
                     self.error("E023", f"`{kw.name}` must be True or False", v.span)
@@ -242,7 +254,7 @@ class Checker:
                 continue
             if not isinstance(v, ast.Str) or v.value not in choices:
                 shown = ", ".join(f'"{c}"' for c in choices)
-                got = f'"{v.value}"' if isinstance(v, ast.Str) else "this"
+                got = f'"{v.value}"' if isinstance(v, ast.Str) else "an expression"
                 hint = suggest(v.value, choices) if isinstance(v, ast.Str) else None
                 self.error("E023", f"`{kw.name}` must be one of {shown}, not {got}", v.span, hint)
                 continue
@@ -250,13 +262,13 @@ class Checker:
         return out
 
     def _texture(self, mod: ModuleInfo, name: str, call: ast.Call) -> Symbol | None:
-        kw = self._keywords(call, {"filter": FILTERS, "wrap": WRAPS}, "Texture2D")
+        kw = self._keywords(mod, call, {"filter": FILTERS, "wrap": WRAPS}, "Texture2D")
         gname = name if mod is self.root else f"{mod.stem}_{name}"
         return TextureSym(self.namer.take(gname), str(kw.get("filter", "linear")), str(kw.get("wrap", "repeat")),
                           call.span)
 
     def _render_state(self, mod: ModuleInfo, call: ast.Call) -> Symbol:
-        kw = self._keywords(call, {"blend": BLENDS, "depth_test": (True, False), "depth_write": (True, False),
+        kw = self._keywords(mod, call, {"blend": BLENDS, "depth_test": (True, False), "depth_write": (True, False),
                                    "cull": CULLS, "queue": QUEUES}, "RenderState")
         state = ir.RenderState(**kw)  # type: ignore[arg-type]
         if "queue" not in kw and state.blend != "opaque":
@@ -520,10 +532,7 @@ class Checker:
                 e = check_entry(self, sym)
                 if e is not None:
                     entries.append(e)
-        check_unreached_helpers(self)
-        if not entries and not self.sink.items:
-            self.error("E037", "the effect has no entry point", Span(root.path, 1, 1, 1, 1),
-                       "mark a function with @vertex, @fragment or @compute")
+        check_unreached_helpers(self)  # a module of helpers only is checked all the same
         self.sink.raise_if_any()
         return self._assemble(entries)
 

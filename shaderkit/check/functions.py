@@ -42,6 +42,7 @@ from shaderkit.ir.types import (
     Vector,
     VoidType,
 )
+from shaderkit.ir.walk import resources
 
 SWIZZLE_SETS = ("xyzw", "rgba")
 # A local may not shadow a function the backends call by name (GLSL can't call a shadowed one).
@@ -1396,10 +1397,20 @@ def _check_helper(c, spec: Spec) -> None:
     errors_before = len(c.sink.items)
     body = fc.body(sym.decl.body)
     body = _finish_body(fc, body, sym.decl.name, sym.decl.name_span, errors_before)
+    _use_from_ir(spec, body)
     if isinstance(sym.return_type, VoidType):
         c.error("E063", f"helper `{sym.decl.name}` returns nothing: helpers have no side effects, so it would do "
                 "nothing", sym.decl.name_span, "return a value")
     spec.function = ir.Function(spec.name, params, sym.return_type, body, sym.decl.span, sym.decl.name)
+
+
+def _use_from_ir(spec: Spec, body: list[ir.Stmt]) -> None:
+    """What the finished body reads. Taken from the IR, after dead branches of options are
+    gone, so a texture only a pruned branch sampled is not bound or reflected."""
+    blocks, textures, called = resources(body)
+    spec.uniforms = blocks
+    spec.textures = textures
+    spec.calls = [c for c in spec.calls if c.name in called]
 
 
 def _reach(spec: Spec, seen: list[Spec]) -> None:
@@ -1466,6 +1477,7 @@ def check_entry(c, sym: FuncSym) -> ir.EntryPoint | None:
     errors_before = len(c.sink.items)
     body = fc.body(sym.decl.body)
     body = _finish_body(fc, body, sym.decl.name, sym.decl.name_span, errors_before)
+    _use_from_ir(spec, body)
     reached: list[Spec] = []
     for callee in spec.calls:
         _reach(callee, reached)
