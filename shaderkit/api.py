@@ -103,7 +103,46 @@ class Effect:
         return outs[0].emitted.text
 
     def numpy_source(self) -> str:
+        """The NumPy reference module's source: readable, importable on its own."""
         return self.compile("numpy")
+
+    def numpy_module(self):
+        """The NumPy reference module, imported (once per variant)."""
+        if getattr(self, "_numpy_module", None) is None:
+            from shaderkit.runtime.numpy_runner import load_module
+
+            opts = "_".join(f"{k}{v}" for k, v in sorted(self.options.items()))
+            name = f"shaderkit_effect_{self.name}_{abs(hash((self.path, opts))):x}"
+            self._numpy_module = load_module(self.outputs("numpy")[0].emitted, name)
+        return self._numpy_module
+
+    def run(self, entry: str, backend: str = "numpy", inputs: dict | None = None, uniforms: dict | None = None,
+            textures: dict | None = None, grid: tuple[int, ...] | None = None) -> dict:
+        """Run entry point `entry` over a batch of invocations and return its outputs.
+
+        inputs: the stage inputs by field name, arrays whose leading axes are the invocations
+        (`(N, k)` or, for fragment entries, an `(H, W, k)` grid); uniforms: values by field name
+        (missing ones take their defaults; matrices are math matrices `m[row, col]`); textures:
+        float32 `(H, W, C)` arrays, row 0 sampled at v = 0; grid: `(H, W)` for a fragment entry
+        without array inputs, `(X, Y, Z)` for a compute entry. Returns a vertex entry's Varyings
+        fields by name (`position` included), a fragment entry's `color` (and `discarded` when
+        it can discard), a compute entry's `value`. backend: "numpy" (the reference module),
+        "glsl" (the emitted GLSL on OpenGL through moderngl) or "wgsl" (the emitted WGSL on
+        WebGPU through wgpu). Bad arguments raise `shaderkit.runtime.npshader.ShaderInputError`.
+        """
+        if backend == "numpy":
+            from shaderkit.runtime.numpy_runner import run_numpy
+
+            return run_numpy(self.numpy_module(), entry, inputs, uniforms, textures, grid)
+        if backend == "glsl":
+            from shaderkit.runtime.gl import run_gl
+
+            return run_gl(self.program, entry, inputs, uniforms, textures, grid)
+        if backend == "wgsl":
+            from shaderkit.runtime.webgpu import run_webgpu
+
+            return run_webgpu(self.program, entry, inputs, uniforms, textures, grid)
+        raise ValueError(f"unknown backend {backend!r}: use 'numpy', 'glsl' or 'wgsl'")
 
 
 def load(path: str | Path, options: dict[str, object] | None = None, include: list[str] | None = None) -> Effect:
