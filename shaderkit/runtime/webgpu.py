@@ -1,0 +1,513 @@
+"""Run the emitted WGSL on a real WebGPU implementation (wgpu-py): `run_webgpu`.
+
+What runs (docs/runtime.md says why each measures the real thing), always the WGSL backend's
+whole module compiled by naga, with a harness appended (`shaderkit.backends.wgsl_harness`):
+- vertex entries: a generated `@compute` wrapper calls `<entry>_body` per vertex (WebGPU vertex
+  shaders can't write storage buffers) and stores every Varyings field, `position` in the GL
+  convention (the `@vertex` wrapper's flip is not applied);
+- fragment entries: a real render pass over an `(H, W)` target, `rgba32float` colour and an
+  `r32float` alive flag, the Varyings read from a storage buffer by pixel;
+- compute entries: the real `@compute` entry, `out_data` read back.
+
+Textures are `rgba32float` with every `mip_chain` level uploaded when the device has
+`float32-filterable` (asked for whenever the adapter offers it), else `rgba16float` (describe()
+says so; the tolerance for that case is in docs/runtime.md).
+
+The wgpu instance is restricted to Vulkan unless `SHADERKIT_WGPU_BACKENDS` says otherwise
+(e.g. `GL`): wgpu's GL adapter makes its own EGL context current and breaks moderngl in the
+same process (ARCHITECTURE.md), so use it from a process without `shaderkit.runtime.gl`.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import weakref
+from collections import OrderedDict
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+
+from shaderkit.backends.common import Emitted
+from shaderkit.backends.wgsl_harness import (
+    GROUP,
+    IN_BINDING,
+    OUT_BINDING,
+    PARAMS_BINDING,
+    WORKGROUP,
+    Slot,
+    WgslHarness,
+    emit_wgsl_harness,
+)
+from shaderkit.diagnostics import ShaderkitError
+from shaderkit.ir import nodes as ir
+from shaderkit.ir.types import Kind, Scalar, Vector
+from shaderkit.runtime.inputs import Prepared, prepare, rgba
+from shaderkit.runtime.textures import mip_chain
+from shaderkit.runtime.uniforms import pack_block
+
+__all__ = ["WebGpuUnavailable", "available", "describe", "run_webgpu", "unavailable_reason"]
+
+_TEXTURE_CACHE = 32
+_WRAP = {"repeat": "repeat", "clamp": "clamp-to-edge", "mirror": "mirror-repeat"}
+
+
+class WebGpuUnavailable(RuntimeError):
+    """wgpu is missing or finds no adapter; the message says why."""
+
+
+class _Wgpu:
+    def __init__(self) -> None:
+        self.device: Any = None
+        self.adapter: Any = None
+        self.error: str | None = None
+        self.texture_format = "rgba32float"
+        self.float_targets = True  # False: the adapter can't render to rgba32float (bits via rgba32uint)
+        self.modules: dict[str, Any] = {}
+        self.pipelines: dict[tuple, Any] = {}
+        self.layouts: dict[tuple, Any] = {}
+        self.textures: OrderedDict[tuple, Any] = OrderedDict()
+        self.samplers: dict[tuple[str, str], Any] = {}
+        self.buffers: dict[tuple, Any] = {}
+        self.targets: dict[tuple[int, int], tuple[Any, Any]] = {}
+        self.inputs: dict[tuple, tuple[Any, Any]] = {}
+        self.harnesses: dict[tuple[int, str, bool], tuple[weakref.ref, WgslHarness]] = {}
+
+    def get_device(self) -> Any:
+        if self.device is not None:
+            return self.device
+        if self.error is not None:
+            raise WebGpuUnavailable(self.error)
+        try:
+            import wgpu
+
+            from shaderkit.validate import naga
+        except ImportError as exc:
+            self.error = f"wgpu is not installed ({exc})"
+            raise WebGpuUnavailable(self.error) from exc
+        env = os.environ.get("SHADERKIT_WGPU_BACKENDS")
+        backends = [b.strip() for b in env.split(",") if b.strip()] if env else ["Vulkan"]
+        try:
+            naga.configure_backends(backends)  # the one instance the validator shares
+        except RuntimeError:
+            pass  # the instance already exists (naga made it): use what it has
+        try:
+            adapter = wgpu.gpu.request_adapter_sync(power_preference="high-performance")
+            if adapter is None:
+                found = wgpu.gpu.enumerate_adapters_sync()
+                adapter = found[0] if found else None
+            if adapter is None:
+                raise WebGpuUnavailable(f"wgpu found no adapter for backends {backends} "
+                                        "(Vulkan: install mesa-vulkan-drivers for lavapipe)")
+            features = [f for f in ("float32-filterable",) if f in adapter.features]
+            self.device = adapter.request_device_sync(required_features=features, label="shaderkit-runtime")
+            self.adapter = adapter
+        except WebGpuUnavailable as exc:
+            self.error = str(exc)
+            raise
+        except Exception as exc:  # wgpu raises plain RuntimeErrors when no backend works
+            detail = str(exc).strip() or "(no message)"
+            self.error = f"no usable wgpu adapter for backends {backends}: {type(exc).__name__}: {detail}"
+            raise WebGpuUnavailable(self.error) from exc
+        half = os.environ.get("SHADERKIT_WGPU_TEXTURES") == "rgba16float"
+        self.texture_format = "rgba32float" if features and not half else "rgba16float"
+        return self.device
+
+
+_W = _Wgpu()
+
+
+def available() -> bool:
+    return unavailable_reason() is None
+
+
+def unavailable_reason() -> str | None:
+    try:
+        _W.get_device()
+    except WebGpuUnavailable as exc:
+        return str(exc)
+    return None
+
+
+def describe() -> str:
+    """e.g. 'WebGPU: llvmpipe (LLVM 15.0.6, 256 bits) (CPU) via Vulkan, textures rgba32float'."""
+    _W.get_device()
+    info = _W.adapter.info
+    return (f"WebGPU: {info['device']} ({info['adapter_type']}) via {info['backend_type']}, "
+            f"textures {_W.texture_format}")
+
+
+def texture_format() -> str:
+    """`rgba32float`, or `rgba16float` where the device can't filter 32-bit floats."""
+    _W.get_device()
+    return _W.texture_format
+
+
+# ---------------------------------------------------------------------------------------------
+# Modules, pipelines, resources
+
+
+def _module(emitted: Emitted) -> Any:
+    mod = _W.modules.get(emitted.text)
+    if mod is not None:
+        return mod
+    import wgpu
+
+    from shaderkit.validate.naga import parse_naga_error
+
+    try:
+        mod = _W.device.create_shader_module(code=emitted.text, label="shaderkit-harness")
+    except wgpu.GPUError as exc:
+        raise ShaderkitError([parse_naga_error(str(getattr(exc, "message", None) or exc), emitted)]) from None
+    _W.modules[emitted.text] = mod
+    return mod
+
+
+def _group0_entries(program: ir.Program, e: ir.EntryPoint, harness: WgslHarness) -> list[dict]:
+    import wgpu
+
+    vis = wgpu.ShaderStage.COMPUTE if e.stage is not ir.Stage.FRAGMENT else wgpu.ShaderStage.FRAGMENT
+    filterable = "float"  # rgba32float with float32-filterable, or rgba16float
+    out: list[dict] = []
+    for name in e.uniforms:
+        b = program.uniform_block(name)
+        out.append({"binding": b.binding, "visibility": vis, "buffer": {"type": "uniform"}})
+    for name in e.textures:
+        t = program.texture(name)
+        out.append({"binding": t.wgsl_texture_binding, "visibility": vis,
+                    "texture": {"sample_type": filterable, "view_dimension": "2d"}})
+        out.append({"binding": t.wgsl_sampler_binding, "visibility": vis, "sampler": {"type": "filtering"}})
+    if e.stage is ir.Stage.COMPUTE:
+        out.append({"binding": _out_binding(program), "visibility": vis, "buffer": {"type": "storage"}})
+    return out
+
+
+def _out_binding(program: ir.Program) -> int:
+    return len(program.uniforms) + 2 * len(program.textures)  # docs/conventions.md
+
+
+def _group1_entries(stage: ir.Stage) -> list[dict]:
+    import wgpu
+
+    if stage is ir.Stage.COMPUTE:
+        return []
+    if stage is ir.Stage.FRAGMENT:
+        return [{"binding": IN_BINDING, "visibility": wgpu.ShaderStage.FRAGMENT,
+                 "texture": {"sample_type": "uint", "view_dimension": "2d-array"}}]
+    vis = wgpu.ShaderStage.COMPUTE
+    return [{"binding": IN_BINDING, "visibility": vis, "buffer": {"type": "read-only-storage"}},
+            {"binding": PARAMS_BINDING, "visibility": vis, "buffer": {"type": "uniform"}},
+            {"binding": OUT_BINDING, "visibility": vis, "buffer": {"type": "storage"}}]
+
+
+def _layout(entries: list[dict]) -> Any:
+    key = repr(entries)
+    lay = _W.layouts.get(("bgl", key))
+    if lay is None:
+        lay = _W.layouts[("bgl", key)] = _W.device.create_bind_group_layout(entries=entries)
+    return lay
+
+
+def _pipeline(program: ir.Program, e: ir.EntryPoint, harness: WgslHarness) -> tuple[Any, Any, Any]:
+    g0 = _layout(_group0_entries(program, e, harness))
+    g1 = _layout(_group1_entries(e.stage)) if e.stage is not ir.Stage.COMPUTE else None
+    key = (harness.emitted.text, harness.entry, id(g0), id(g1))
+    hit = _W.pipelines.get(key)
+    if hit is not None:
+        return hit, g0, g1
+    import wgpu
+
+    from shaderkit.validate.naga import parse_naga_error
+
+    mod = _module(harness.emitted)
+    layout = _W.device.create_pipeline_layout(bind_group_layouts=[g0] + ([g1] if g1 is not None else []))
+    try:
+        if e.stage is ir.Stage.FRAGMENT:
+            pipe = _W.device.create_render_pipeline(
+                layout=layout,
+                vertex={"module": mod, "entry_point": harness.vertex},
+                primitive={"topology": "triangle-list", "cull_mode": "none"},
+                fragment={"module": mod, "entry_point": harness.entry, "targets": _target_formats()},
+            )
+        else:
+            pipe = _W.device.create_compute_pipeline(layout=layout,
+                                                     compute={"module": mod, "entry_point": harness.entry})
+    except wgpu.GPUError as exc:
+        d = parse_naga_error(str(getattr(exc, "message", None) or exc), harness.emitted)
+        d.notes.insert(0, f"while creating the {e.stage.value} pipeline for entry point {e.name!r}")
+        raise ShaderkitError([d]) from None
+    _W.pipelines[key] = pipe
+    return pipe, g0, g1
+
+
+def _buffer(key: tuple, data: bytes, usage: int, size: int = 0) -> Any:
+    """A cached buffer of at least `size` (or `len(data)`) bytes, holding `data` at 0."""
+    buf = _W.buffers.get(key)
+    size = max(16, len(data), size)
+    if buf is None or buf.size < size:
+        buf = _W.buffers[key] = _W.device.create_buffer(size=size, usage=usage)
+    if data:
+        _W.device.queue.write_buffer(buf, 0, data)
+    return buf
+
+
+def _texture_view(image: np.ndarray) -> Any:
+    import wgpu
+
+    data = rgba(image)
+    fmt = _W.texture_format
+    key = (fmt, data.shape, hashlib.blake2b(data.tobytes(), digest_size=16).digest())
+    view = _W.textures.get(key)
+    if view is not None:
+        _W.textures.move_to_end(key)
+        return view
+    levels = mip_chain(data)
+    h, w = data.shape[:2]
+    tex = _W.device.create_texture(size=(w, h, 1), mip_level_count=len(levels), format=fmt,
+                                   usage=wgpu.TextureUsage.TEXTURE_BINDING | wgpu.TextureUsage.COPY_DST)
+    for k, lvl in enumerate(levels):
+        lh, lw = lvl.shape[:2]
+        px = lvl if fmt == "rgba32float" else lvl.astype(np.float16)
+        _W.device.queue.write_texture({"texture": tex, "mip_level": k, "origin": (0, 0, 0)}, px.tobytes(),
+                                      {"offset": 0, "bytes_per_row": lw * px.itemsize * 4, "rows_per_image": lh},
+                                      (lw, lh, 1))
+    view = tex.create_view()
+    _W.textures[key] = view
+    while len(_W.textures) > _TEXTURE_CACHE:
+        _W.textures.popitem(last=False)
+    return view
+
+
+def _sampler(filt: str, wrap: str) -> Any:
+    s = _W.samplers.get((filt, wrap))
+    if s is None:
+        mode = "linear" if filt == "linear" else "nearest"
+        s = _W.samplers[(filt, wrap)] = _W.device.create_sampler(
+            address_mode_u=_WRAP[wrap], address_mode_v=_WRAP[wrap], mag_filter=mode, min_filter=mode,
+            mipmap_filter=mode, lod_max_clamp=32.0)
+    return s
+
+
+def _group0(program: ir.Program, e: ir.EntryPoint, prep: Prepared, layout: Any, extra: list[dict]) -> Any:
+    import wgpu
+
+    entries: list[dict] = []
+    for name in e.uniforms:
+        b = program.uniform_block(name)
+        buf = _buffer(("ubo", b.binding), pack_block(b, prep.uniforms[name], "wgsl"),
+                      wgpu.BufferUsage.UNIFORM | wgpu.BufferUsage.COPY_DST)
+        entries.append({"binding": b.binding, "resource": {"buffer": buf, "offset": 0, "size": b.wgsl_size}})
+    for name in e.textures:
+        t = program.texture(name)
+        entries.append({"binding": t.wgsl_texture_binding, "resource": _texture_view(prep.textures[name])})
+        entries.append({"binding": t.wgsl_sampler_binding, "resource": _sampler(t.filter, t.wrap)})
+    return _W.device.create_bind_group(layout=layout, entries=entries + extra)
+
+
+def _pack_slots(prep: Prepared, slots: list[Slot], padded: bool = False) -> np.ndarray:
+    """`(n, slots, 4)` u32: each field's bits in its slot (fragment runs: over the padded target)."""
+    data = {s.field: prep.padded_input(s.field) if padded else prep.inputs[s.field] for s in slots}
+    n = prep.n if not padded else int(np.prod(prep.padded_target))
+    out = np.zeros((n, max(len(slots), 1), 4), np.uint32)
+    for s in slots:
+        out[:, s.slot, : s.width] = data[s.field].reshape(n, s.width).view(np.uint32)
+    return out
+
+
+def _input_layers(prep: Prepared, slots: list[Slot], hh: int, ww: int) -> Any:
+    """The fragment inputs as an `rgba32uint` texture array, one layer per slot (a cached
+    texture per size, rewritten each run)."""
+    import wgpu
+
+    # >= 2 layers: wgpu's GL backend guesses a 1-layer texture is a plain 2D one (and warns)
+    layers = max(len(slots), 2)
+    key = ("layers", hh, ww, layers)
+    hit = _W.inputs.get(key)
+    if hit is None:
+        tex = _W.device.create_texture(size=(ww, hh, layers), format="rgba32uint",
+                                       usage=wgpu.TextureUsage.TEXTURE_BINDING | wgpu.TextureUsage.COPY_DST)
+        hit = _W.inputs[key] = (tex, tex.create_view(dimension="2d-array"))
+    tex, view = hit
+    packed = _pack_slots(prep, slots, padded=True)
+    if packed.shape[1] < layers:
+        packed = np.concatenate([packed, np.zeros((packed.shape[0], layers - packed.shape[1], 4), np.uint32)], 1)
+    data = np.ascontiguousarray(packed.transpose(1, 0, 2))  # layer-major
+    _W.device.queue.write_texture({"texture": tex, "mip_level": 0, "origin": (0, 0, 0)}, data.tobytes(),
+                                  {"offset": 0, "bytes_per_row": ww * 16, "rows_per_image": hh}, (ww, hh, layers))
+    return view
+
+
+def _unpack_slot(raw: np.ndarray, s: Slot) -> np.ndarray:
+    bits = np.ascontiguousarray(raw[:, s.slot, : s.width])
+    return bits.view({Kind.FLOAT: np.float32, Kind.INT: np.int32, Kind.UINT: np.uint32}[s.kind])
+
+
+def _harness(program: ir.Program, entry: str, explicit: bool) -> WgslHarness:
+    k = (id(program), entry, explicit, _W.float_targets)
+    hit = _W.harnesses.get(k)
+    if hit is not None and hit[0]() is program:
+        return hit[1]
+    h = emit_wgsl_harness(program, entry, explicit, uint_targets=not _W.float_targets)
+    if len(_W.harnesses) > 512:  # forget what belonged to programs that are gone
+        _W.harnesses = {key: v for key, v in _W.harnesses.items() if v[0]() is not None}
+    _W.harnesses[k] = (weakref.ref(program), h)
+    return h
+
+
+# ---------------------------------------------------------------------------------------------
+# Stages
+
+
+
+def _usage_in() -> int:
+    import wgpu
+
+    return wgpu.BufferUsage.STORAGE | wgpu.BufferUsage.COPY_DST
+
+
+def _usage_params() -> int:
+    import wgpu
+
+    return wgpu.BufferUsage.UNIFORM | wgpu.BufferUsage.COPY_DST
+
+
+def _run_vertex(program: ir.Program, e: ir.EntryPoint, prep: Prepared) -> dict[str, np.ndarray]:
+    import wgpu
+
+    h = _harness(program, e.name, False)
+    pipe, g0l, g1l = _pipeline(program, e, h)
+    n = prep.n
+    sk_in = _buffer(("in",), _pack_slots(prep, h.inputs).tobytes(), _usage_in())
+    params = _buffer(("params",), np.array([n, 0, 0, 0], np.uint32).tobytes(), _usage_params())
+    out_size = n * h.out_slots * 16
+    sk_out = _buffer(("out",), b"", wgpu.BufferUsage.STORAGE | wgpu.BufferUsage.COPY_SRC, out_size)
+    bg0 = _group0(program, e, prep, g0l, [])
+    bg1 = _W.device.create_bind_group(layout=g1l, entries=[
+        {"binding": IN_BINDING, "resource": {"buffer": sk_in, "offset": 0, "size": sk_in.size}},
+        {"binding": PARAMS_BINDING, "resource": {"buffer": params, "offset": 0, "size": 16}},
+        {"binding": OUT_BINDING, "resource": {"buffer": sk_out, "offset": 0, "size": out_size}},
+    ])
+    enc = _W.device.create_command_encoder()
+    cp = enc.begin_compute_pass()
+    cp.set_pipeline(pipe)
+    cp.set_bind_group(0, bg0)
+    cp.set_bind_group(GROUP, bg1)
+    cp.dispatch_workgroups((n + WORKGROUP - 1) // WORKGROUP, 1, 1)
+    cp.end()
+    _W.device.queue.submit([enc.finish()])
+    # read_buffer maps a staging copy and so waits for the dispatch (on_submitted_work_done_sync
+    # is broken in wgpu-py 0.32)
+    raw = np.frombuffer(_W.device.queue.read_buffer(sk_out, 0, out_size), np.uint32).reshape(n, h.out_slots, 4)
+    return {s.field: prep.shape_output(s.field, _unpack_slot(raw, s)) for s in h.outputs}
+
+
+def _target_formats() -> list[dict]:
+    if _W.float_targets:
+        return [{"format": "rgba32float"}, {"format": "r32float"}]
+    return [{"format": "rgba32uint"}, {"format": "r32uint"}]
+
+
+def _target(hh: int, ww: int) -> tuple[Any, Any]:
+    import wgpu
+
+    key = (hh, ww, _W.float_targets)
+    t = _W.targets.get(key)
+    if t is None:
+        usage = wgpu.TextureUsage.RENDER_ATTACHMENT | wgpu.TextureUsage.COPY_SRC
+        color, alive = (f["format"] for f in _target_formats())
+        t = _W.targets[key] = (_W.device.create_texture(size=(ww, hh, 1), format=color, usage=usage),
+                               _W.device.create_texture(size=(ww, hh, 1), format=alive, usage=usage))
+    return t
+
+
+def _read_texture(tex: Any, hh: int, ww: int, comps: int) -> np.ndarray:
+    raw = _W.device.queue.read_texture({"texture": tex, "mip_level": 0, "origin": (0, 0, 0)},
+                                       {"offset": 0, "bytes_per_row": ww * comps * 4, "rows_per_image": hh},
+                                       (ww, hh, 1))
+    bits = np.frombuffer(raw, np.uint32).reshape(hh * ww, comps)
+    return bits.view(np.float32) if comps == 4 else (bits != 0).astype(np.float32)  # colour bits, flag
+
+
+def _run_fragment(program: ir.Program, e: ir.EntryPoint, prep: Prepared) -> dict[str, np.ndarray]:
+    explicit = any(f.get("builtin") == "position" and k in prep.inputs for k, f in prep.iface.inputs.items())
+    h = _harness(program, e.name, explicit)
+    try:
+        pipe, g0l, g1l = _pipeline(program, e, h)
+    except ShaderkitError as exc:
+        if not (_W.float_targets and "is not renderable" in str(exc)):
+            raise
+        _W.float_targets = False  # wgpu's GL backend: render the same bits through rgba32uint
+        h = _harness(program, e.name, explicit)
+        pipe, g0l, g1l = _pipeline(program, e, h)
+    hh, ww = prep.padded_target  # even: every 2x2 quad lies inside the target
+    bg0 = _group0(program, e, prep, g0l, [])
+    bg1 = _W.device.create_bind_group(layout=g1l, entries=[
+        {"binding": IN_BINDING, "resource": _input_layers(prep, h.inputs, hh, ww)}])
+    color, alive = _target(hh, ww)
+    enc = _W.device.create_command_encoder()
+    rp = enc.begin_render_pass(color_attachments=[
+        {"view": color.create_view(), "load_op": "clear", "store_op": "store", "clear_value": (0, 0, 0, 0)},
+        {"view": alive.create_view(), "load_op": "clear", "store_op": "store", "clear_value": (0, 0, 0, 0)},
+    ])
+    rp.set_pipeline(pipe)
+    rp.set_bind_group(0, bg0)
+    rp.set_bind_group(GROUP, bg1)
+    rp.draw(3)
+    rp.end()
+    _W.device.queue.submit([enc.finish()])
+    out = {"color": prep.shape_output("color", prep.crop(_read_texture(color, hh, ww, 4)).copy())}
+    if prep.iface.discards:
+        out["discarded"] = prep.shape_output("discarded", prep.crop(_read_texture(alive, hh, ww, 1))[:, 0] == 0.0)
+    return out
+
+
+def _run_compute(program: ir.Program, e: ir.EntryPoint, prep: Prepared) -> dict[str, np.ndarray]:
+    import wgpu
+
+    h = _harness(program, e.name, False)
+    pipe, g0l, _ = _pipeline(program, e, h)
+    t = e.return_type
+    width = t.size if isinstance(t, Vector) else 1
+    assert isinstance(t, (Scalar, Vector))
+    stride = {1: 4, 2: 8, 3: 16, 4: 16}[width]  # WGSL array<T> element stride
+    n = prep.n
+    size = n * stride
+    out = _buffer(("out_data",), b"", wgpu.BufferUsage.STORAGE | wgpu.BufferUsage.COPY_SRC, size)
+    bg0 = _group0(program, e, prep, g0l,
+                  [{"binding": _out_binding(program), "resource": {"buffer": out, "offset": 0, "size": size}}])
+    assert prep.grid is not None
+    groups = [g // s for g, s in zip(prep.grid, e.workgroup_size, strict=True)]
+    enc = _W.device.create_command_encoder()
+    cp = enc.begin_compute_pass()
+    cp.set_pipeline(pipe)
+    cp.set_bind_group(0, bg0)
+    cp.dispatch_workgroups(*groups)
+    cp.end()
+    _W.device.queue.submit([enc.finish()])
+    dtype = {Kind.FLOAT: np.float32, Kind.INT: np.int32, Kind.UINT: np.uint32}[t.kind]  # no bool in storage
+    raw = np.frombuffer(_W.device.queue.read_buffer(out, 0, size), dtype).reshape(n, stride // 4)[:, :width]
+    return {"value": prep.shape_output("value", np.ascontiguousarray(raw))}
+
+
+def run_webgpu(
+    program: Any,
+    entry: str,
+    inputs: Mapping[str, Any] | None = None,
+    uniforms: Mapping[str, Any] | None = None,
+    textures: Mapping[str, Any] | None = None,
+    grid: tuple[int, ...] | None = None,
+) -> dict[str, np.ndarray]:
+    """Run `entry` of `program` (an IR `Program`, or an `Effect`) on WebGPU; the arguments and
+    the result are exactly `run_numpy`'s. Raises `ShaderInputError` for bad arguments,
+    `ShaderkitError` (E901) when naga or the driver rejects the module, `WebGpuUnavailable`
+    without an adapter."""
+    program = getattr(program, "program", program)
+    prep = prepare(program, entry, inputs, uniforms, textures, grid)
+    _W.get_device()
+    e = prep.iface.entry
+    if e.stage is ir.Stage.VERTEX:
+        return _run_vertex(program, e, prep)
+    if e.stage is ir.Stage.FRAGMENT:
+        return _run_fragment(program, e, prep)
+    return _run_compute(program, e, prep)
