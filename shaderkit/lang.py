@@ -66,7 +66,7 @@ def option(default: Any, choices: list[Any] | None = None) -> Any:
     return default
 
 
-def requires(condition: Any) -> None: ...
+def requires(condition: Any, requirement: Any = None) -> None: ...
 
 
 def vertex(fn: Any) -> Any:

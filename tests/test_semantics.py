@@ -174,3 +174,13 @@ def test_render_state_may_follow_an_option():
 def test_a_module_of_helpers_only_is_checked_without_entry_points():
     p = compile_source("def h(x: float) -> float:\n    return x * 2.0\n", "lib.py")
     assert p.entry_points == [] and p.functions == []
+
+
+def test_a_float_option_is_chosen_by_the_value_as_written():
+    src = (
+        "LOD = option(0.1, choices=[0.1, 0.5])\n"
+        "class V(Varyings):\n    position: vec4 = builtin.position\n"
+        "@fragment\ndef fs(v: V) -> vec4:\n    return vec4(LOD)\n"
+    )
+    assert compile_source(src, "t.py", {"LOD": "0.1"}).options["LOD"] == compile_source(src, "t.py").options["LOD"]
+    assert compile_source(src, "t.py", {"LOD": 0.5}).options["LOD"] == 0.5

@@ -39,6 +39,10 @@ def coerce_option_value(value: object, t: Type, choices: list[object] | None) ->
             if isinstance(v, bool) or not isinstance(v, (int, float)):
                 raise ValueError(f"expected a float, got {value!r}")
             v = float(v)
+    if t.kind is Kind.FLOAT:
+        from shaderkit.check.fold import f32
+
+        v = f32(float(v))  # choices are float32 values: `0.1` names the choice written `0.1`
     if choices is not None and v not in choices:
         raise ValueError(f"{v!r} is not one of its choices {choices}")
     return v
