@@ -1,0 +1,24 @@
+"""Scene rendering: TOML scene files drawn with the library's effects on OpenGL or WebGPU.
+
+`load_scene(path)` checks a scene (every mistake at its key and line); `GlRenderer` /
+`WgpuRenderer` draw its frames; `shaderkit render` is the command line. See docs/render.md.
+
+Nothing is imported eagerly: `shaderkit.cli` imports `shaderkit.render.command` for every
+command, and `shaderkit compile` should not pay for the renderer.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+__all__ = ["GlRenderer", "Scene", "WgpuRenderer", "load_scene", "parse_scene"]
+
+_HOME = {"GlRenderer": "gl", "WgpuRenderer": "webgpu", "Scene": "model", "load_scene": "scene", "parse_scene": "scene"}
+
+
+def __getattr__(name: str) -> Any:
+    if name in _HOME:
+        import importlib
+
+        return getattr(importlib.import_module(f"shaderkit.render.{_HOME[name]}"), name)
+    raise AttributeError(name)

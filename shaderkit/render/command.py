@@ -1,0 +1,148 @@
+"""`shaderkit render`: draw a scene file to a PNG, a numbered PNG sequence or an animated GIF.
+
+    shaderkit render SCENE -o OUT.png [--size WxH] [--time T] [--frames N --fps F]
+                     [--backend gl|wgsl] [--msaa N] [--quiet]
+
+Exit status: 0 written, 1 a bad scene (every mistake is reported at its key and line, nothing
+is written) or a driver that can't render, 2 a malformed command line.
+"""
+
+from __future__ import annotations
+
+import argparse
+import re
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+from shaderkit.diagnostics import Diagnostic, ShaderkitError, Span
+
+__all__ = ["cmd_render", "frame_paths", "parse_size", "register", "render_frames"]
+
+EPILOG = """\
+examples:
+  shaderkit render library/lab.toml -o lab.png
+  shaderkit render library/lab.toml -o lab.png --size 640x360 --time 4.5
+  shaderkit render library/lab.toml -o lab.gif --frames 48 --fps 12 --size 480x270
+  shaderkit render library/lab.toml -o frames/lab.png --frames 24     # frames/lab_0000.png ...
+  shaderkit render library/lab.toml -o lab_wgsl.png --backend wgsl    # through WebGPU
+
+A sequence name may hold a printf pattern (`frame_%03d.png`); otherwise `_NNNN` is added.
+The scene format is in docs/render.md.
+"""
+
+BACKENDS = {"gl": "gl", "opengl": "gl", "glsl": "gl", "wgsl": "wgsl", "webgpu": "wgsl", "wgpu": "wgsl"}
+
+
+def register(subparsers: Any, common: Any = None, name: str = "render") -> None:
+    p = subparsers.add_parser(name, help="render a scene file (TOML) to PNG / GIF on OpenGL or WebGPU",
+                              formatter_class=argparse.RawDescriptionHelpFormatter, epilog=EPILOG)
+    p.add_argument("scene", metavar="SCENE", help="scene file (.toml)")
+    p.add_argument("-o", "--output", required=True, metavar="OUT", help="OUT.png, or OUT.gif for an animation")
+    p.add_argument("--size", metavar="WxH", default=None, help="picture size (default: the scene's [render] size)")
+    p.add_argument("--time", type=float, default=None, metavar="T",
+                   help="seconds: the time of the (first) frame (default: the scene's [render] time)")
+    p.add_argument("--frames", type=int, default=1, metavar="N", help="number of frames (default 1)")
+    p.add_argument("--fps", type=float, default=24.0, metavar="F", help="frames per second (default 24)")
+    p.add_argument("--backend", default="gl", metavar="NAME",
+                   help="gl (moderngl, glsl330; default) or wgsl (wgpu, WGSL)")
+    p.add_argument("--msaa", type=int, default=None, metavar="N", help="samples per pixel (0 = off; default: scene)")
+    p.add_argument("--quiet", "-q", action="store_true", help="print nothing on success")
+    p.set_defaults(run=cmd_render)
+
+
+def _usage(message: str) -> None:
+    from shaderkit.cli import UsageError
+
+    raise UsageError(message)
+
+
+def parse_size(text: str) -> tuple[int, int]:
+    m = re.fullmatch(r"\s*(\d+)\s*[xX]\s*(\d+)\s*", text)
+    if not m or not (0 < int(m.group(1)) <= 16384 and 0 < int(m.group(2)) <= 16384):
+        raise ValueError(f"--size expects WIDTHxHEIGHT, e.g. 1280x720; got {text!r}")
+    return int(m.group(1)), int(m.group(2))
+
+
+def frame_paths(out: Path, n: int) -> list[Path]:
+    """Where the frames of a PNG sequence go: a `%0Nd` pattern, or `_NNNN` before the suffix."""
+    if n == 1:
+        return [out]
+    if "%" in out.name:
+        return [out.with_name(out.name % i) for i in range(n)]
+    return [out.with_name(f"{out.stem}_{i:04d}{out.suffix or '.png'}") for i in range(n)]
+
+
+def make_renderer(scene: Any, size: tuple[int, int], backend: str, msaa: int | None) -> Any:
+    if backend == "gl":
+        from shaderkit.render.gl import GlRenderer
+
+        return GlRenderer(scene, size, msaa)
+    from shaderkit.render.webgpu import WgpuRenderer
+
+    return WgpuRenderer(scene, size, msaa)
+
+
+def render_frames(scene: Any, size: tuple[int, int], times: list[float], backend: str = "gl",
+                  msaa: int | None = None) -> list[Any]:
+    """Top-down RGB8 pictures of `scene` at each time (the renderer is kept across frames, so
+    feedback targets carry over from one frame to the next)."""
+    from shaderkit.render.images import to_rgb8
+
+    r = make_renderer(scene, size, backend, msaa)
+    try:
+        return [to_rgb8(r.frame(t)) for t in times]
+    finally:
+        r.release()
+
+
+def _unavailable(message: str) -> ShaderkitError:
+    return ShaderkitError([Diagnostic("E820", message, Span("<renderer>", 0, 0, 0, 0))])
+
+
+def cmd_render(args: argparse.Namespace) -> int:
+    from shaderkit.render.images import write_gif, write_png
+    from shaderkit.render.scene import load_scene
+
+    backend = BACKENDS.get(args.backend.lower())
+    if backend is None:
+        _usage(f"--backend expects gl or wgsl, got {args.backend!r}")
+    if args.frames < 1:
+        _usage(f"--frames expects a positive number, got {args.frames}")
+    if args.fps <= 0:
+        _usage(f"--fps expects a positive number, got {args.fps}")
+    if args.msaa is not None and args.msaa not in (0, 1, 2, 4, 8):
+        _usage(f"--msaa expects 0, 1, 2, 4 or 8, got {args.msaa}")
+    try:
+        size = parse_size(args.size) if args.size else None
+    except ValueError as e:
+        _usage(str(e))
+    out = Path(args.output)
+    gif = out.suffix.lower() == ".gif"
+    if not gif and out.suffix.lower() not in (".png", ""):
+        _usage(f"-o expects a .png or .gif file, got {args.output!r}")
+    t0 = time.perf_counter()
+    scene = load_scene(args.scene)  # ShaderkitError: reported by the CLI, exit 1, nothing written
+    size = size or scene.settings.size
+    start = scene.settings.time if args.time is None else args.time
+    times = [start + i / args.fps for i in range(args.frames)]
+    try:
+        frames = render_frames(scene, size, times, backend, args.msaa)
+    except ShaderkitError:
+        raise
+    except RuntimeError as e:  # GlUnavailable / WebGpuUnavailable: no driver here
+        raise _unavailable(f"cannot render with backend {backend}: {e}") from None
+    if gif:
+        write_gif(out, frames, args.fps)
+        written = [out]
+    else:
+        written = frame_paths(out, len(frames))
+        for path, f in zip(written, frames, strict=True):
+            write_png(path, f)
+    if not args.quiet:
+        what = f"{len(frames)} frames" if len(frames) > 1 else "1 frame"
+        where = written[0] if len(written) == 1 else f"{written[0]} ... {written[-1]}"
+        print(f"wrote {where} ({what}, {size[0]}x{size[1]}, {backend}) in {time.perf_counter() - t0:.2f} s",
+              file=sys.stdout)
+    return 0
