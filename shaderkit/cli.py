@@ -12,7 +12,10 @@ from collections.abc import Callable
 from pathlib import Path
 
 from shaderkit import __version__
+from shaderkit.crossval_command import register as register_crossval
 from shaderkit.diagnostics import Diagnostic, ShaderkitError, Span, render
+from shaderkit.render.command import register as register_render
+from shaderkit.variants.command import register as register_variants
 
 EXAMPLES = """\
 examples:
@@ -138,6 +141,8 @@ def cmd_check(args) -> int:
             continue
         variants = [v for v in base.option_space() if all(str(v.get(k)) == str(val) or _same(v.get(k), val)
                                                           for k, val in pinned.items())] or [base.options]
+        if not base.entry_points and not args.json:
+            print(f"{base.name:<14} no entry points (a module of helpers): type-checked, nothing to validate")
         jobs = []
         for values in variants:
             effect = base.variant(**values)
@@ -215,6 +220,9 @@ def build_parser() -> argparse.ArgumentParser:
 
 # Commands that live in their own modules register here (crossval, variants, render).
 _EXTRA_COMMANDS: list[tuple[str, Callable]] = []
+_EXTRA_COMMANDS.append(("variants", register_variants))
+_EXTRA_COMMANDS.append(("crossval", register_crossval))
+_EXTRA_COMMANDS.append(("render", register_render))
 
 
 def main(argv: list[str] | None = None) -> int:

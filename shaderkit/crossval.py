@@ -25,14 +25,14 @@ from typing import Any
 
 import numpy as np
 
+from shaderkit.crossval_command import BACKENDS  # one list for the CLI and the runs
 from shaderkit.diagnostics import ShaderkitError
 from shaderkit.ir import nodes as ir
 from shaderkit.ir.types import Kind, Scalar, StructType, Vector, kind_of
 from shaderkit.testing import checker, ulp_diff, value_noise
 
-__all__ = ["BACKENDS", "TOLERANCES", "Case", "Row", "Tolerance", "crossval", "family_of", "make_case", "register"]
+__all__ = ["BACKENDS", "TOLERANCES", "Case", "Row", "Tolerance", "crossval", "family_of", "make_case"]
 
-BACKENDS = ("numpy", "glsl", "wgsl")
 
 # ---------------------------------------------------------------------------------------------
 # Tolerances per built-in family (docs/runtime.md has the measurements behind each number)
@@ -652,34 +652,6 @@ def cmd_crossval(args: argparse.Namespace) -> int:
         print(f"crossval: {len(rows)} rows in {dt:.1f} s, {len(failed)} failed, {skipped} skipped"
               + (" (SHADERKIT_REQUIRE_ALL=1: a backend that can't start fails)" if require_all else ""))
     return 1 if failed else 0
-
-
-EPILOG = """\
-examples:
-  shaderkit crossval library/*.py                      # every variant, entry and backend at 64x64
-  shaderkit crossval library/crt.py --size 128 --images out/crt --json
-  shaderkit crossval fx.py --backend numpy,wgsl --option MODE=2
-
-verdicts: pass, FAIL (outside the tolerance), NaN (NaN/Inf in an output; never compared as a
-number), error (the driver rejected the shader), skip (backend or stage unavailable: the reason
-is given; SHADERKIT_REQUIRE_ALL=1 makes a backend that can't start a failure). Tolerances per
-built-in family are in docs/runtime.md.
-"""
-
-
-def register(subparsers: Any, common: Callable[[argparse.ArgumentParser], None], name: str = "crossval") -> None:
-    p = subparsers.add_parser(name, help="run every entry point on every backend and compare with NumPy",
-                              formatter_class=argparse.RawDescriptionHelpFormatter, epilog=EPILOG)
-    common(p)  # FILE..., -I, --option, --json
-    p.add_argument("--size", type=int, default=64, metavar="N",
-                   help="fragment grid N x N, vertex count N * N, compute grid N x N (default 64)")
-    p.add_argument("--backend", default=",".join(BACKENDS), metavar="LIST",
-                   help=f"comma-separated backends (default {','.join(BACKENDS)}); numpy is the reference")
-    p.add_argument("--images", metavar="DIR", default=None,
-                   help="write every output as PNG, and a heat map of the difference for each failure")
-    p.add_argument("--tolerance-scale", type=float, default=1.0, metavar="F",
-                   help="multiply every absolute tolerance by F (e.g. 4 on GPUs with 8-bit filtering weights)")
-    p.set_defaults(run=cmd_crossval)
 
 
 if __name__ == "__main__":  # pragma: no cover
