@@ -49,7 +49,7 @@ def format_float(value: float) -> str:
     IR float literals hold float32 values widened to Python floats (0.35 is 0.3499999940395355);
     printing them through float32 gives `0.35` back. Pure Python: no NumPy import at compile time.
     """
-    from shaderkit.check.fold import f32
+    from shaderkit.ir.scalars import f32
 
     f = f32(float(value))
     if f == 0:

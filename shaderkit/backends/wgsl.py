@@ -28,8 +28,6 @@ from functools import cache
 from pathlib import Path
 from typing import NamedTuple
 
-import numpy as np
-
 from shaderkit.backends.common import Emitted, Writer
 from shaderkit.diagnostics import NO_SPAN, Span
 from shaderkit.ir.layout import wgsl_align_size
@@ -68,6 +66,7 @@ from shaderkit.ir.nodes import (
     UniformRef,
     While,
 )
+from shaderkit.ir.scalars import f32  # pure Python: no NumPy import to emit WGSL
 from shaderkit.ir.types import (
     Kind,
     Matrix,
@@ -155,17 +154,16 @@ def _type_tag(t: Type) -> str:
 
 def _float_text(value: float) -> str:
     """The shortest decimal that reads back (through f64, as naga does) as the same f32."""
-    with np.errstate(over="ignore"):  # beyond f32's range rounds to infinity, as WGSL would
-        x = float(np.float32(value))
-        lit = _table()["literals"]
-        if math.isnan(x):
-            return lit["nan"]
-        if math.isinf(x):
-            return lit["inf"] if x > 0 else lit["neg_inf"]
-        for digits in range(1, 10):
-            text = f"{x:.{digits}g}"
-            if float(np.float32(float(text))) == x:
-                break
+    x = f32(float(value))  # beyond f32's range rounds to infinity, as WGSL would
+    lit = _table()["literals"]
+    if math.isnan(x):
+        return lit["nan"]
+    if math.isinf(x):
+        return lit["inf"] if x > 0 else lit["neg_inf"]
+    for digits in range(1, 10):
+        text = f"{x:.{digits}g}"
+        if f32(float(text)) == x:
+            break
     # repr() of the shortest double spells it as Python would: 240.0, 0.031, 1e-05, 1e+20
     return repr(float(text))
 

@@ -11,37 +11,18 @@ before any backend runs.
 from __future__ import annotations
 
 import math
-import struct
 
 from shaderkit.diagnostics import Span
 from shaderkit.ir import nodes as ir
+from shaderkit.ir.scalars import f32, wrap_int
 from shaderkit.ir.types import BOOL, Kind, Matrix, Scalar, Type, Vector
-
-_F32 = struct.Struct("<f")
-F32_MAX = 3.4028234663852886e38
 
 
 class FoldError(Exception):
     """A constant expression has no value (division by zero, a domain error)."""
 
 
-def f32(x: float) -> float:
-    """`x` rounded to the nearest float32 (inf when it overflows)."""
-    if math.isnan(x) or math.isinf(x):
-        return x
-    if abs(x) > F32_MAX * (1 + 2**-25):
-        return math.copysign(math.inf, x)
-    return _F32.unpack(_F32.pack(x))[0]
-
-
 _f32 = f32  # the name the checker uses
-
-
-def wrap_int(x: int, kind: Kind) -> int:
-    if kind is Kind.UINT:
-        return x & 0xFFFFFFFF
-    x &= 0xFFFFFFFF
-    return x - (1 << 32) if x >= 1 << 31 else x
 
 
 def _kind(t: Type) -> Kind:
