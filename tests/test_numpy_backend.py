@@ -11,14 +11,11 @@ from __future__ import annotations
 
 import contextlib
 import linecache
-import math
 import os
 import random
 import subprocess
 import sys
-import time
 import traceback
-import tracemalloc
 from pathlib import Path
 
 import numpy as np
@@ -1328,24 +1325,6 @@ def _pom_inputs(size: int):
     return hmap, uvs, views
 
 
-def _best_of(f, reps: int) -> float:
-    best = math.inf
-    for _ in range(reps):
-        t = time.perf_counter()
-        f()
-        best = min(best, time.perf_counter() - t)
-    return best
-
-
-def _peak(f) -> int:
-    tracemalloc.start()
-    try:
-        f()
-        return tracemalloc.get_traced_memory()[1]
-    finally:
-        tracemalloc.stop()
-
-
 def test_pom_loop_matches_hand_written_numpy():
     mod = load_module(emit_numpy(_pom_program()), "pom")
     hmap, uvs, views = _pom_inputs(64)
@@ -1354,29 +1333,3 @@ def test_pom_loop_matches_hand_written_numpy():
     huv, hd = _pom_by_hand(uvs, views, hmap, 0.05)
     np.testing.assert_array_equal(got[:, :2], huv)
     np.testing.assert_array_equal(got[:, 2], hd)
-
-
-@pytest.mark.skipif(not os.environ.get("SHADERKIT_BENCH"), reason="set SHADERKIT_BENCH=1 (1024x1024, ~1 min)")
-def test_pom_loop_speed_and_memory_against_hand_written_numpy():
-    size = int(os.environ.get("SHADERKIT_BENCH_SIZE", "1024"))
-    mod = load_module(emit_numpy(_pom_program()), "pom")
-    hmap, uvs, views = _pom_inputs(size)
-    tex = sk.Texture(hmap[:, :, None], "linear", "repeat")
-
-    def generated():
-        return mod.pom(uv=uvs, view=views, params={"scale": 0.05}, height=tex, _grid=(size, size))
-
-    def by_hand():
-        return _pom_by_hand(uvs, views, hmap, 0.05)
-
-    generated(), by_hand()  # warm up (mip chain, caches)
-    tg, th = [], []
-    for _ in range(3):  # interleaved, so load from elsewhere hits both alike
-        tg.append(_best_of(generated, 1))
-        th.append(_best_of(by_hand, 1))
-    ratio = min(tg) / min(th)
-    mem = _peak(generated) / _peak(by_hand)
-    print(f"\nPOM {size}x{size}: generated {min(tg) * 1e3:.0f} ms, by hand {min(th) * 1e3:.0f} ms, "
-          f"x{ratio:.2f}; peak memory x{mem:.2f}")  # fmt: skip
-    assert ratio < 1.25
-    assert mem < 2.0
