@@ -1,5 +1,7 @@
 #!/usr/bin/env bash
-# Set up (first run) and run the whole test suite: lint, then pytest with every real tool.
+# Set up (first run) and run the whole test suite: lint, pytest with every real tool, and
+# crossval of every library effect on every backend at a small size.
 source "$(dirname "$0")/setup.sh"
-ruff check shaderkit tests bench
+ruff check shaderkit tests bench examples
 pytest -q "$@"
+shaderkit crossval library/*.py --size 16

@@ -277,3 +277,67 @@ def test_hoskins_hashes_look_uniform(tmp_path: Path):
     assert f.min() >= 0.0 and f.max() < 1.0 and abs(f.mean() - 0.5) < 0.1
     grid = f.reshape(96, 96)
     assert np.abs(np.diff(grid, axis=1)).mean() < 0.05
+
+
+def test_jelly_is_brighter_with_the_light_behind_than_beside():
+    """Barré-Brisebois & Bouchard translucency: light through the body from behind shows."""
+    effect = shaderkit.load(LIBRARY / "jelly.py")
+    n = 16
+    surface = {"position": np.zeros((n, 4), np.float32), "world_pos": np.zeros((n, 3), np.float32),
+               "normal": np.tile(np.float32([0.0, 0.0, 1.0]), (n, 1)), "uv": np.zeros((n, 2), np.float32)}
+    camera = [0.0, 0.0, 5.0]  # the surface faces the camera
+    behind = run(effect, "jelly_fs", inputs=surface, uniforms={"camera_pos": camera, "light_pos": [0.0, 0.0, -5.0]})
+    beside = run(effect, "jelly_fs", inputs=surface, uniforms={"camera_pos": camera, "light_pos": [5.0, 0.0, 0.0]})
+    assert np.all(behind["color"][:, :3] > beside["color"][:, :3] + 0.05)
+
+
+POM_PROBE = """
+from library.parallax import parallax
+
+
+class S(Varyings):
+    position: vec4 = builtin.position
+    uv: vec2
+    view: vec3
+
+
+@fragment
+def probe(s: S) -> vec4:
+    r = parallax(s.uv, normalize(s.view), 0.075, 0.0)
+    return vec4(r.x, r.y, r.z, 1.0)
+"""
+
+
+def test_pom_uv_lies_between_the_entry_uv_and_the_maximum_offset(tmp_path: Path):
+    """Parallax occlusion moves the uv back along the view ray, never past the deepest layer."""
+    (tmp_path / "probe.py").write_text(POM_PROBE)
+    effect = shaderkit.load(tmp_path / "probe.py")
+    (tex,) = effect.program.textures
+    n = 512
+    rng = np.random.default_rng(4)
+    uv = rng.random((n, 2)).astype(np.float32)
+    view = np.concatenate([rng.uniform(-1, 1, (n, 2)), rng.uniform(0.15, 1, (n, 1))], -1).astype(np.float32)
+    view /= np.linalg.norm(view, axis=-1, keepdims=True)
+    from shaderkit.testing import value_noise
+
+    out = run(effect, "probe", inputs={"position": np.zeros((n, 4), np.float32), "uv": uv, "view": view},
+              textures={tex.name: value_noise(64, 64, seed=5)})["color"]
+    full = view[:, :2] / np.maximum(view[:, 2:3], 0.05) * 0.075  # the offset at depth 1
+    moved = uv - out[:, :2]
+    t = np.sum(moved * full, -1) / np.sum(full * full, -1)
+    across = np.abs(moved[:, 0] * full[:, 1] - moved[:, 1] * full[:, 0])
+    assert np.all(across <= 1e-5)  # along the ray
+    assert t.min() >= -1e-5 and t.max() <= 1.0 + 1e-4  # between the entry and the deepest layer
+    assert t.max() > 0.2  # and the height field really moved some of them
+
+
+def test_melt_spreads_more_as_it_melts():
+    effect = shaderkit.load(LIBRARY / "melt.py")
+    mesh = sphere()
+    noise = np.random.default_rng(0).random((16, 16, 1)).astype(np.float32)
+    spread = []
+    for t in (0.0, 2.0, 4.0, 8.0, 16.0, 60.0):
+        w = run(effect, "melt_vs", inputs=mesh, uniforms={"time": t}, textures={"noise_tex": noise})["world_pos"]
+        spread.append(float(np.linalg.norm(w[:, [0, 2]], axis=-1).mean()))
+    assert all(b >= a - 1e-6 for a, b in zip(spread, spread[1:], strict=False)), spread
+    assert spread[-1] > spread[0] * 1.3
