@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import sys
 from dataclasses import dataclass
 
 from shaderkit.backends.common import Emitted
@@ -31,6 +32,17 @@ def supports(target: str, entry: EntryPoint) -> bool:
 
 def emit_target(program: Program, target: str) -> list[Output]:
     """Every file `target` makes for `program` (one variant)."""
+    # The writers recurse once per operand: a chain the checker accepted (up to MAX_CHAIN
+    # operands) must not hit Python's default limit of 1000 frames.
+    old = sys.getrecursionlimit()
+    sys.setrecursionlimit(max(old, 20000))
+    try:
+        return _emit(program, target)
+    finally:
+        sys.setrecursionlimit(old)
+
+
+def _emit(program: Program, target: str) -> list[Output]:
     if target in GLSL_TARGETS:
         from shaderkit.backends.glsl import emit_glsl
 

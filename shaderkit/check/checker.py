@@ -448,7 +448,14 @@ class Checker:
         stage, wg = self._stage_of(mod, d)
         params = []
         ok = True
+        seen_default = False
         for p in d.params:
+            if p.default is not None:
+                seen_default = True
+            elif seen_default and p.name != "*":
+                self.error("E001", "syntax error: a parameter without a default follows one with a default",
+                           p.span, f"give `{p.name}` a default, or move it before the defaulted parameters")
+                ok = False
             if p.name == "*":
                 self.error("E002", "`*args`, `**kwargs` and `/` parameters are not supported", p.span)
                 ok = False

@@ -69,6 +69,11 @@ class _Bail(Exception):
     """Abandons the current expression after its error was reported."""
 
 
+def _short(text: str, keep: int = 24) -> str:
+    """A literal as a message quotes it: a 5,000-digit number is not repeated in full."""
+    return text if len(text) <= keep else f"{text[:keep // 2]}...{text[-keep // 2:]} ({len(text)} characters)"
+
+
 def _is_int_literal(e: ir.Expr) -> bool:
     return isinstance(e, ir.Literal) and e.type == INT
 
@@ -167,16 +172,14 @@ class ExprContext:
         if e.is_float:
             f = F._f32(float(e.value))
             if f in (float("inf"), float("-inf")):
-                self.bail("E041", f"float literal `{e.text}` is out of range for a 32-bit float", e.span)
+                self.bail("E041", f"float literal `{_short(e.text)}` is out of range for a 32-bit float", e.span)
             return ir.Literal(f, FLOAT, e.span)
         v = int(e.value)
         if v <= INT32_MAX:
             return ir.Literal(v, INT, e.span)
-        if v == INT32_MAX + 1:  # only valid negated: -2147483648
-            return ir.Literal(v, INT, e.span)
-        if v <= UINT32_MAX:
+        if v <= UINT32_MAX:  # (-2147483648 is folded by the unary minus before it gets here)
             return ir.Literal(v, UINT, e.span)
-        self.bail("E041", f"integer literal `{e.text}` does not fit in 32 bits", e.span)
+        self.bail("E041", f"integer literal `{_short(e.text)}` does not fit in 32 bits", e.span)
         raise AssertionError
 
     def x_Const(self, e: ast.Const) -> ir.Expr:

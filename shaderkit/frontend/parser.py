@@ -329,10 +329,14 @@ class _Builder(Transformer):
 
     @v_args(meta=True)
     def or_op(self, meta, c):
+        if len(c) > MAX_CHAIN:
+            raise _ChainTooLong(self._span(meta, c))
         return ast.BoolOp("or", list(c), self._span(meta, c))
 
     @v_args(meta=True)
     def and_op(self, meta, c):
+        if len(c) > MAX_CHAIN:
+            raise _ChainTooLong(self._span(meta, c))
         return ast.BoolOp("and", list(c), self._span(meta, c))
 
     @v_args(meta=True)
@@ -341,6 +345,8 @@ class _Builder(Transformer):
 
     @v_args(meta=True)
     def comparison(self, meta, c):
+        if len(c) > 2 * MAX_CHAIN:
+            raise _ChainTooLong(self._span(meta, c))
         left = c[0]
         ops: list[str] = []
         op_spans: list[Span] = []
@@ -560,6 +566,8 @@ def parse_module(text: str, path: str) -> ast.Module:
             raise ShaderkitError(
                 [Diagnostic("E005", f"operator chain longer than {MAX_CHAIN} operands", e.orig_exc.span)]
             ) from None
+        if isinstance(e.orig_exc, RecursionError):  # e.g. 2 ** 2 ** ... nests without brackets
+            raise ShaderkitError([Diagnostic("E005", "program nested too deeply", Span(path, 1, 1, 1, 1))]) from None
         raise
     except RecursionError:
         raise ShaderkitError([Diagnostic("E005", "program nested too deeply", Span(path, 1, 1, 1, 1))]) from None

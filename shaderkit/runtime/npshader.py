@@ -998,7 +998,8 @@ def uniform_block(cls: type, value: Any, spec: dict[str, Any], fields: dict[str,
         )
     vals = {}
     for fname, f in spec["fields"].items():
-        v = given.get(fname, f["default"])
+        # a declared default is exact already: give it its dtype (a Python 3 is not an int64 uint)
+        v = given[fname] if fname in given else np.array(f["default"], dtype=DTYPES[f["kind"]])
         vals[fname] = as_uniform(v, fname, f["type"], f["kind"], tuple(f["shape"]))
     return cls(**vals)
 
