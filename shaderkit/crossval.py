@@ -18,7 +18,7 @@ import os
 import sys
 import time
 import zlib
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -29,6 +29,7 @@ from shaderkit.crossval_command import BACKENDS  # one list for the CLI and the 
 from shaderkit.diagnostics import ShaderkitError
 from shaderkit.ir import nodes as ir
 from shaderkit.ir.types import Kind, Scalar, StructType, Vector, kind_of
+from shaderkit.ir.walk import body_expressions
 from shaderkit.testing import checker, ulp_diff, value_noise
 
 __all__ = ["BACKENDS", "TOLERANCES", "Case", "Row", "Tolerance", "crossval", "family_of", "make_case"]
@@ -74,28 +75,6 @@ TEXTURE = frozenset(("sample_lod", "texel_fetch"))
 FRACT = frozenset(("fract", "mod"))  # and float `%` / `//`: they keep the absolute error of big values
 
 
-def _exprs(e: Any) -> Iterator[Any]:
-    yield e
-    for name in ("base", "index", "operand", "left", "right", "cond", "if_true", "if_false"):
-        sub = getattr(e, name, None)
-        if sub is not None and not isinstance(sub, (str, int, float)):
-            yield from _exprs(sub)
-    for a in getattr(e, "args", ()) or ():
-        yield from _exprs(a)
-
-
-def _stmt_exprs(body: list[ir.Stmt]) -> Iterator[Any]:
-    for s in body:
-        for name in ("value", "target", "cond", "start", "stop"):
-            v = getattr(s, name, None)
-            if v is not None:
-                yield from _exprs(v)
-        for name in ("then", "orelse", "body"):
-            sub = getattr(s, name, None)
-            if isinstance(sub, list):
-                yield from _stmt_exprs(sub)
-
-
 def family_of(program: ir.Program, entry: str) -> Tolerance:
     """The loosest family among the built-ins `entry` and the helpers it reaches call."""
     e = program.entry(entry)
@@ -103,7 +82,7 @@ def family_of(program: ir.Program, entry: str) -> Tolerance:
     found = {"arithmetic"}
     floor_ops = (ir.BinaryOp.FLOOR_MOD, ir.BinaryOp.FLOOR_DIV)
     for body in bodies:
-        for x in _stmt_exprs(body):
+        for x in body_expressions(body):
             if isinstance(x, ir.BuiltinCall):
                 for fam, names in (("derivative", DERIVATIVE), ("transcendental", TRANSCENDENTAL),
                                    ("texture", TEXTURE), ("fract", FRACT), ("implicit-lod", IMPLICIT_LOD)):

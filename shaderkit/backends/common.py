@@ -2,9 +2,15 @@
 
 from __future__ import annotations
 
+import math
+import struct
 from dataclasses import dataclass, field
+from functools import cache
 
 from shaderkit.diagnostics import Span
+from shaderkit.ir.scalars import f32
+
+_DOUBLE = struct.Struct("<d")
 
 
 @dataclass
@@ -43,25 +49,24 @@ class Writer:
         return Emitted("\n".join(self._lines) + "\n", list(self._spans))
 
 
-def format_float(value: float) -> str:
-    """The shortest decimal that reads back as the same float32, always with a `.` or exponent.
+def shortest_float32(value: float) -> tuple[float, str]:
+    """`value` rounded to float32, and the fewest significant digits (`%e` text) that read back as it.
 
     IR float literals hold float32 values widened to Python floats (0.35 is 0.3499999940395355);
-    printing them through float32 gives `0.35` back. Pure Python: no NumPy import at compile time.
+    each backend spells the digits its own way (exponent form, suffixes). Pure Python: no NumPy
+    import at compile time. Raises ValueError for NaN, infinities and values past float32's range.
     """
-    from shaderkit.ir.scalars import f32
+    return _shortest_float32(_DOUBLE.pack(value))
 
-    f = f32(float(value))
-    if f == 0:
-        return "-0.0" if str(f).startswith("-") else "0.0"
-    for digits in range(1, 10):
-        text = f"{f:.{digits}g}"
-        if f32(float(text)) == f:
-            break
-    # repr of the shortest decimal: positional for ordinary magnitudes, exponent otherwise
-    mantissa, _, exp = repr(float(text)).partition("e")
-    if "." not in mantissa:
-        mantissa += ".0"
-    if exp:
-        return f"{mantissa}e{int(exp)}"
-    return mantissa
+
+@cache  # keyed by bit pattern: 0.0 == -0.0 as keys, but they print differently
+def _shortest_float32(bits: bytes) -> tuple[float, str]:
+    (value,) = _DOUBLE.unpack(bits)
+    v = f32(value)
+    if not math.isfinite(v):
+        raise ValueError(f"float literal {value!r} is non-finite as a float32")
+    for digits in range(1, 10):  # 9 significant digits always round-trip a float32
+        text = f"{v:.{digits - 1}e}"
+        if f32(float(text)) == v:
+            return v, text
+    raise AssertionError(f"no 9-digit decimal reads back as {v!r}")  # unreachable for a float32

@@ -9,16 +9,14 @@ User names are kept unless GLSL forbids them (see `glsl_identifier`).
 
 from __future__ import annotations
 
-import math
 import re
-import struct
-from collections.abc import Callable, Collection, Iterable, Iterator
+from collections.abc import Callable, Collection, Iterable
 from dataclasses import dataclass, fields, is_dataclass
 from enum import Enum
 from functools import cache
 from typing import TypeVar
 
-from shaderkit.backends.common import Emitted, Writer
+from shaderkit.backends.common import Emitted, Writer, shortest_float32
 from shaderkit.diagnostics import NO_SPAN, Diagnostic, ShaderkitError, Span
 from shaderkit.ir import nodes as ir
 from shaderkit.ir.layout import layout
@@ -33,6 +31,7 @@ from shaderkit.ir.types import (
     Vector,
     kind_of,
 )
+from shaderkit.ir.walk import body_expressions, statements
 from shaderkit.targets import load_table
 
 _T = TypeVar("_T")
@@ -191,71 +190,14 @@ def _span(s: Span | None) -> Span | None:
     return None if s is None or s == NO_SPAN or s.line <= 0 else s
 
 
-def _children(e: ir.Expr) -> tuple[ir.Expr, ...]:
-    match e:
-        case ir.FieldAccess() | ir.Swizzle():
-            return (e.base,)
-        case ir.Index():
-            return (e.base, e.index)
-        case ir.Unary():
-            return (e.operand,)
-        case ir.Binary():
-            return (e.left, e.right)
-        case ir.Select():
-            return (e.cond, e.if_true, e.if_false)
-        case ir.Call() | ir.BuiltinCall() | ir.Construct():
-            return e.args
-        case ir.Convert():
-            return (e.operand,)
-    return ()
-
-
-def _walk_expr(e: ir.Expr) -> Iterator[ir.Expr]:
-    yield e
-    for c in _children(e):
-        yield from _walk_expr(c)
-
-
-def _walk_stmts(body: list[ir.Stmt]) -> Iterator[ir.Stmt]:
-    for s in body:
-        yield s
-        match s:
-            case ir.If():
-                yield from _walk_stmts(s.then)
-                yield from _walk_stmts(s.orelse)
-            case ir.ForRange() | ir.While():
-                yield from _walk_stmts(s.body)
-
-
-def _stmt_exprs(s: ir.Stmt) -> tuple[ir.Expr, ...]:
-    match s:
-        case ir.Declare():
-            return (s.value,) if s.value is not None else ()
-        case ir.Assign():
-            return (s.target, s.value)
-        case ir.If() | ir.While():
-            return (s.cond,)
-        case ir.ForRange():
-            return (s.start, s.stop)
-        case ir.Return():
-            return (s.value,) if s.value is not None else ()
-    return ()
-
-
-def _all_exprs(body: list[ir.Stmt]) -> Iterator[ir.Expr]:
-    for s in _walk_stmts(body):
-        for e in _stmt_exprs(s):
-            yield from _walk_expr(e)
-
-
 def _local_names(params: Iterable[str], body: list[ir.Stmt]) -> list[str]:
     names = list(params)
-    for s in _walk_stmts(body):
+    for s in statements(body):
         if isinstance(s, ir.Declare):
             names.append(s.name)
         elif isinstance(s, ir.ForRange):
             names.append(s.var)
-    for e in _all_exprs(body):
+    for e in body_expressions(body):
         if isinstance(e, (ir.Local, ir.StageInput)):
             names.append(e.name)
     return names
@@ -329,10 +271,10 @@ def _reach(program: ir.Program, entry: ir.EntryPoint) -> _Reach:
         use(entry.input.type)
     use(entry.return_type)
     for body in bodies:
-        for s in _walk_stmts(body):
+        for s in statements(body):
             if isinstance(s, ir.Declare):
                 use(s.type)
-        for e in _all_exprs(body):
+        for e in body_expressions(body):
             use(e.type)
             if (
                 isinstance(e, ir.Binary)
@@ -439,35 +381,14 @@ def _name_globals(
 # Literals
 
 
-def _f32(x: float) -> float:
-    return struct.unpack("<f", struct.pack("<f", x))[0]
-
-
 def _float_literal(v: float) -> str:
-    # cached by bit pattern: 0.0 == -0.0 as keys, but they print differently
-    return _float_literal_bits(struct.pack("<d", v))
-
-
-@cache
-def _float_literal_bits(bits: bytes) -> str:
     """The shortest decimal that reads back as the same float32 (GLSL's `float`): positional for
     exponents -4..6, else `1.5e+20` (as numpy prints a float32: past 7 digits a positional form
-    would show zeros the value does not have). The front end hands over float32 values widened
-    to doubles (0.35 arrives as 0.3499999940395355); any double is rounded to float32 first."""
-    (v,) = struct.unpack("<d", bits)
-    if not math.isfinite(v):
-        raise ValueError(f"non-finite float literal {v!r} reached the GLSL backend")
+    would show zeros the value does not have)."""
     try:
-        v32 = _f32(v)
-    except OverflowError:
-        raise ValueError(f"float literal {v!r} is outside the float32 range") from None
-    for digits in range(1, 10):  # 9 significant digits always round-trip a float32
-        sci = f"{v32:.{digits - 1}e}"
-        try:
-            if _f32(float(sci)) == v32:
-                break
-        except OverflowError:  # rounded past FLT_MAX: needs more digits
-            continue
+        _, sci = shortest_float32(v)
+    except ValueError as exc:
+        raise ValueError(f"{exc}: it reached the GLSL backend") from None
     mantissa, exp_text = sci.split("e")
     exp = int(exp_text)
     if not -4 <= exp < 7:
@@ -718,7 +639,7 @@ class _BodyWriter:
         if isinstance(e, ir.Literal):
             return True
         if isinstance(e, ir.Local):
-            assigned = {_root_local(a.target) for a in _walk_stmts(body) if isinstance(a, ir.Assign)}
+            assigned = {_root_local(a.target) for a in statements(body) if isinstance(a, ir.Assign)}
             return e.name not in assigned
         if isinstance(e, ir.FieldAccess | ir.Swizzle):
             return self.stable(e.base, body)

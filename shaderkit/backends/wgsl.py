@@ -28,7 +28,7 @@ from functools import cache
 from pathlib import Path
 from typing import NamedTuple
 
-from shaderkit.backends.common import Emitted, Writer
+from shaderkit.backends.common import Emitted, Writer, shortest_float32
 from shaderkit.diagnostics import NO_SPAN, Span
 from shaderkit.ir.layout import wgsl_align_size
 from shaderkit.ir.nodes import (
@@ -79,6 +79,7 @@ from shaderkit.ir.types import (
     VoidType,
     width,
 )
+from shaderkit.ir.walk import statements
 from shaderkit.targets import load_table
 
 __all__ = ["emit_wgsl", "wgsl_interface_names", "wgsl_name_is_free", "wgsl_type"]
@@ -160,12 +161,8 @@ def _float_text(value: float) -> str:
         return lit["nan"]
     if math.isinf(x):
         return lit["inf"] if x > 0 else lit["neg_inf"]
-    for digits in range(1, 10):
-        text = f"{x:.{digits}g}"
-        if f32(float(text)) == x:
-            break
     # repr() of the shortest double spells it as Python would: 240.0, 0.031, 1e-05, 1e+20
-    return repr(float(text))
+    return repr(float(shortest_float32(x)[1]))
 
 
 def _int_text(value: int, kind: Kind) -> str:
@@ -293,22 +290,12 @@ def _lvalue_root(t: Expr) -> str | None:
 def _assigned_in(body: list[Stmt]) -> set[str]:
     """Roots of every assignment in `body` (nested blocks included)."""
     out: set[str] = set()
-    for s in _walk(body):
+    for s in statements(body):
         if isinstance(s, Assign):
             root = _lvalue_root(s.target)
             if root is not None:
                 out.add(root)
     return out
-
-
-def _walk(body: list[Stmt]) -> Iterator[Stmt]:
-    for s in body:
-        yield s
-        if isinstance(s, If):
-            yield from _walk(s.then)
-            yield from _walk(s.orelse)
-        elif isinstance(s, (ForRange, While)):
-            yield from _walk(s.body)
 
 
 def _ends_with_return(body: list[Stmt]) -> bool:
@@ -335,7 +322,7 @@ class _Scopes:
 
 def _analyze(body: list[Stmt], params: list[str]) -> _Scopes:
     declared_types: dict[str, Type] = {}
-    for s in _walk(body):
+    for s in statements(body):
         if isinstance(s, Declare):
             declared_types.setdefault(s.name, s.type)
     assigned = _assigned_in(body)
@@ -844,7 +831,7 @@ class _FnWriter:
         self.names = _Names(mod.names.taken)
         self.params: list[tuple[str, str, Type, Span]] = []  # (wgsl param, local, type, span)
         wanted = [p[0] for p in params]
-        for s in _walk(body):
+        for s in statements(body):
             var = s.name if isinstance(s, Declare) else s.var if isinstance(s, ForRange) else None
             if var is not None and var not in wanted:
                 wanted.append(var)

@@ -27,12 +27,12 @@ def children(e: ir.Expr) -> tuple[ir.Expr, ...]:
 
 
 def expressions(e: ir.Expr) -> Iterator[ir.Expr]:
-    """`e` and everything under it."""
+    """`e` and everything under it, in source order (pre-order, left to right)."""
     stack = [e]
     while stack:
         x = stack.pop()
         yield x
-        stack.extend(children(x))
+        stack.extend(reversed(children(x)))
 
 
 def statements(body: list[ir.Stmt]) -> Iterator[ir.Stmt]:
