@@ -78,6 +78,7 @@ class Dialect:
     keywords: frozenset[str]
     functions: frozenset[str]
     field_words: frozenset[str]
+    module_reserved: frozenset[str]  # keywords | functions: what no user name may be
 
 
 @cache
@@ -119,6 +120,7 @@ def dialect(profile: str) -> Dialect:
         keywords=frozenset(t["reserved"]["keywords"]),
         functions=frozenset(t["reserved"]["functions"]),
         field_words=frozenset(t["reserved"]["fields"]),
+        module_reserved=frozenset(t["reserved"]["keywords"]) | frozenset(t["reserved"]["functions"]),
     )
 
 
@@ -133,6 +135,8 @@ def glsl_identifier(name: str, reserved: Collection[str] = ()) -> str:
     """A user name made legal in GLSL, before uniquing: non-ASCII characters spelled `uXXXX`,
     runs of underscores collapsed (`__` is reserved), a `gl_` prefix escaped as `_gl_`, and
     `_` appended when the result is in `reserved`."""
+    if name.isascii() and name.isidentifier() and "__" not in name and not name.startswith("gl_"):
+        return name + "_" if name in reserved else name  # the common case, without the regexes
     s = _NON_IDENT.sub(lambda m: f"u{ord(m.group()):04x}", name)
     s = _UNDERSCORES.sub("_", s)
     if s.startswith("gl_"):
@@ -329,7 +333,7 @@ class _Globals:
 def _name_globals(
     d: Dialect, program: ir.Program, entry: ir.EntryPoint, reach: _Reach, wrapper: dict[str, str]
 ) -> _Globals:
-    module_reserved = d.keywords | d.functions
+    module_reserved = d.module_reserved
     taken = set(module_reserved)
     helpers = dict(d.helpers)
     taken |= set(helpers.values())
@@ -801,7 +805,7 @@ class _GlslWriter:
     def function(self, fn: _Fn) -> None:
         # A local must not hide a module-level name the body may use, nor a GLSL built-in
         # function (the writer itself calls some the user never wrote: `clamp` for `saturate`).
-        reserved = self.d.keywords | self.d.functions
+        reserved = self.d.module_reserved
         names = _per_program(self.p, ("locals", id(fn.body)), lambda: _local_names([n for n, _ in fn.params], fn.body))
         taken = set(reserved) | self.g.visible()
         locals_ = _assign(names, reserved, taken)
@@ -814,7 +818,7 @@ class _GlslWriter:
 
     def main(self) -> None:
         stage, e, w, g = self.e.stage, self.e, self.w, self.g
-        taken = set(self.d.keywords | self.d.functions) | g.all()
+        taken = set(self.d.module_reserved) | g.all()
         entry_fn = g.functions[e.name]
         arg = self.stage_input()
         call = f"{entry_fn}({arg})" if arg is not None else f"{entry_fn}()"
