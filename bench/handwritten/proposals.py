@@ -5,6 +5,11 @@ Nothing here is used by shaderkit: each patch swaps a function of `shaderkit.run
 the unpatched generated code and the hand-written baseline in one run, with the outputs
 checked to stay identical. The real change belongs in `npshader.py` / `backends/numpy.py`.
 
+lodplan, channels and scalarpow are now what the runtime and the backend do themselves
+(`npshader._lod_plan`, plane-by-plane reads, splat constants emitted as scalars; see
+docs/numpy.md), so "as emitted" already has them: the patches below replace the built-in
+versions with these first prototypes (scalarpow finds nothing left to replace).
+
 Run: python bench/handwritten/proposals.py pom --runs 5 --configs ,lodplan
      python bench/handwritten/proposals.py crt --runs 5 --configs ,scalarpow,channels,scalarpow+channels
 

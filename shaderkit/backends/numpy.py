@@ -106,6 +106,40 @@ def _float_text(v: float) -> str:
     return s if any(c in s for c in ".en") else s + ".0"
 
 
+# Component-wise built-ins where a splat constant vector argument (`vec3(2.2)`) can be the
+# scalar it splats: broadcasting against another, vector-valued argument gives the same
+# values and the same shape, and NumPy's loops run several times faster on a scalar operand.
+_SPLAT_AS_SCALAR_BUILTINS = frozenset({"pow", "min", "max", "clamp", "mix", "step", "smoothstep", "mod", "atan2"})
+_SPLAT_AS_SCALAR_OPS = frozenset({"ADD", "SUB", "MUL", "DIV"})
+
+
+def _splat_scalar(e: Any) -> ir.Literal | None:
+    """`vec3(2.2)` (a constant vector with every component equal) as the scalar literal 2.2."""
+    if not isinstance(e, ir.Construct) or not isinstance(e.type, Vector) or not e.args:
+        return None
+    if not all(isinstance(a, ir.Literal) and isinstance(a.type, Scalar) for a in e.args):
+        return None
+    first = e.args[0]
+    if len(e.args) not in (1, e.type.size) or first.type.kind is not e.type.kind:
+        return None
+    if any(a.value != first.value or type(a.value) is not type(first.value) for a in e.args):
+        return None
+    if isinstance(first.value, float) and (first.value != first.value):  # NaN: keep the vector
+        return None
+    return ir.Literal(first.value, first.type, first.span)
+
+
+def _scalarise_splats(args: tuple[Any, ...], result: Type) -> tuple[Any, ...]:
+    """`args` with splat constant vectors made scalars, where another argument (not itself a
+    splat constant) is a vector of the result's type and so carries the shape."""
+    if not isinstance(result, Vector):
+        return args
+    splats = [_splat_scalar(a) for a in args]
+    if not any(splats) or not any(s is None and a.type == result for s, a in zip(splats, args, strict=True)):
+        return args
+    return tuple(a if s is None else s for s, a in zip(splats, args, strict=True))
+
+
 def _walk_exprs(e: Any) -> Any:
     """Every expression node under `e` (itself included)."""
     stack = [e]
@@ -1156,7 +1190,10 @@ class _FunctionWriter:
         end = self.scoped(body, sub)
         has_ret = _has_return(body)
         if not end.py_exit:
-            if has_ret and body_mask != loop_var:
+            # Lanes that returned leave the loop. A return under a masked `if` narrowed the
+            # mask already (`after_exits`), but not one straight in the body (or under an `if`
+            # that folded to True, or under `continue`'s own body mask): narrow it here.
+            if has_ret and (body_mask != loop_var or end.dead):
                 self.emit(f"{loop_var} = {loop_var} & ~_done")
             for t in tail:
                 self.emit(t)
@@ -1180,7 +1217,7 @@ class _FunctionWriter:
                 (depth, f"if {lanes}.worth_compacting({loop_var}):", self.cur_span),
                 (
                     depth + 1,
-                    f"({_tuple_items([loop_var] + written)}), {rt} = {lanes}.compact({loop_var}, {wt}, {rt})",
+                    f"{_tuple_text([loop_var] + written)}, {rt} = {lanes}.compact({loop_var}, {wt}, {rt})",
                     self.cur_span,
                 ),
             ]
@@ -1384,10 +1421,13 @@ class _FunctionWriter:
         op = e.op
         lt, rt = e.left.type, e.right.type
         kind = _kind_name(lt) if isinstance(lt, (Scalar, Vector, Matrix)) else None
-        lbare = not isinstance(e.right, ir.Literal)
-        rbare = not isinstance(e.left, ir.Literal)
-        L = self.expr(e.left, ctx, lbare)
-        R = self.expr(e.right, ctx, rbare)
+        left, right = e.left, e.right
+        if op.name in _SPLAT_AS_SCALAR_OPS:
+            left, right = _scalarise_splats((left, right), e.type)
+        lbare = not isinstance(right, ir.Literal)
+        rbare = not isinstance(left, ir.Literal)
+        L = self.expr(left, ctx, lbare)
+        R = self.expr(right, ctx, rbare)
         funcs = self.t["functions"]
         if op is ir.BinaryOp.MATMUL:
             return f"{funcs['MATMUL']}({L[0]}, {R[0]})", _P_ATOM
@@ -1410,13 +1450,33 @@ class _FunctionWriter:
             raise _Emit(f"operator {op.value} on {lt}")
         sym, prec = spec[0], int(spec[1])
         # scalar op vector/matrix: give the (non-literal) scalar trailing axes to broadcast
-        L = self.expand_scalar(L, lt, rt, e.left)
-        R = self.expand_scalar(R, rt, lt, e.right)
+        L = self.expand_scalar(L, lt, rt, left)
+        R = self.expand_scalar(R, rt, lt, right)
         if prec == _P_CMP:
             return f"{self.wrap(L, _P_CMP + 1)} {sym} {self.wrap(R, _P_CMP + 1)}", _P_CMP
+        if op.name in _SPLAT_AS_SCALAR_OPS and self.broadcasts(e, left, right):
+            return f"{funcs[op.name + '_broadcast']}({L[0]}, {R[0]})", _P_ATOM
         if op is ir.BinaryOp.POW:
             return f"{self.wrap(L, _P_POW + 1)} ** {self.wrap(R, _P_UNARY)}", _P_POW
         return f"{self.wrap(L, prec)} {sym} {self.wrap(R, prec + 1)}", prec
+
+    def broadcasts(self, e: ir.Binary, left: Any, right: Any) -> bool:
+        """Does float vector `left op right` have one operand broadcast over the other's lanes
+        or components (shapes `(N, n)` with `(1, n)` or `(N, 1)`, or `(N, 1)` with `(1, n)`)?
+        A literal scalar and a lane-uniform scalar (`(1, 1)`) broadcast cheaply already."""
+        if not isinstance(e.type, Vector) or e.type.kind is not Kind.FLOAT:
+            return False
+        if isinstance(left, ir.Literal) or isinstance(right, ir.Literal):
+            return False
+        lu, ru = self.uniform(left), self.uniform(right)
+        if lu and ru:
+            return False
+        for a, au, bu in ((left, lu, ru), (right, ru, lu)):
+            if isinstance(a.type, Scalar) and not au:
+                return True  # (N, 1) against any vector
+            if isinstance(a.type, Vector) and au and not bu:
+                return True  # (1, n) against a per-lane value
+        return False
 
     def expand_scalar(self, x: tuple[str, int], t: Type, other: Type, node: Any) -> tuple[str, int]:
         if not isinstance(t, Scalar) or isinstance(node, ir.Literal):
@@ -1443,9 +1503,12 @@ class _FunctionWriter:
             raise _Emit(f"built-in {e.name!r} has no NumPy spelling")
         # NumPy ufuncs cast a plain Python number to the array operand's dtype; everything
         # else gets typed literals so no float64 sneaks in.
-        ufunc = spelling.startswith("np.") and any(not isinstance(a, ir.Literal) for a in e.args)
+        call_args = e.args
+        if e.name in _SPLAT_AS_SCALAR_BUILTINS:
+            call_args = _scalarise_splats(call_args, e.type)
+        ufunc = spelling.startswith("np.") and any(not isinstance(a, ir.Literal) for a in call_args)
         lod_arg = 2 if e.name in ("sample_lod", "texel_fetch") else 1 if e.name == "texture_size" else -1
-        args = [self.expr_text(a, ctx, bare=ufunc or i == lod_arg) for i, a in enumerate(e.args)]
+        args = [self.expr_text(a, ctx, bare=ufunc or i == lod_arg) for i, a in enumerate(call_args)]
         if extra:
             args.append(extra)
         return f"{spelling}({', '.join(args)})"

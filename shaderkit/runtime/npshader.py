@@ -30,6 +30,7 @@ from __future__ import annotations
 import contextlib
 import contextvars
 import math
+import weakref
 from collections.abc import Iterator
 from dataclasses import dataclass
 from typing import Any
@@ -68,6 +69,8 @@ class Grid:
 
 
 _GRID: contextvars.ContextVar[Grid | None] = contextvars.ContextVar("shaderkit_grid", default=None)
+# Per-invocation cache of LOD plans (`_lod_plan`): the lane groups of a per-lane LOD array.
+_PLANS: contextvars.ContextVar[dict | None] = contextvars.ContextVar("shaderkit_lod_plans", default=None)
 
 
 @contextlib.contextmanager
@@ -76,10 +79,14 @@ def invocation(grid: tuple[int, int] | Grid | None = None) -> Iterator[None]:
     are silent, as on a GPU."""
     g = grid if isinstance(grid, Grid) or grid is None else Grid(int(grid[0]), int(grid[1]))
     token = _GRID.set(g)
+    cache: dict = {}
+    plans = _PLANS.set(cache)
     try:
         with np.errstate(all="ignore"):
             yield
     finally:
+        _PLANS.reset(plans)
+        cache.clear()  # (the entries' weak-reference callbacks refer to the dict: a cycle)
         _GRID.reset(token)
 
 
@@ -336,6 +343,51 @@ def matmul(a: Any, b: Any) -> np.ndarray:
     raise ValueError(f"matmul of shapes {a.shape} and {b.shape}")
 
 
+# Float vector arithmetic where one operand broadcasts over the other (a lane-uniform `(1, n)`
+# vector, or a scalar given a trailing axis: `(N, 1)`): NumPy iterates such a broadcast with
+# an inner loop as short as the vector (3), several times slower than a 1-D loop. These do it
+# one component column at a time instead: the same operation on the same elements.
+
+_COLUMNS_MIN = 4096  # fewer lanes: one NumPy call is cheaper than n
+
+
+def _by_columns(f: Any, a: Any, b: Any) -> Any:
+    if type(a) is np.ndarray and type(b) is np.ndarray and a.ndim == 2 and b.ndim == 2 and a.dtype == b.dtype:
+        (na, ca), (nb, cb) = a.shape, b.shape
+        n, c = max(na, nb), max(ca, cb)
+        if (
+            c > 1
+            and n >= _COLUMNS_MIN
+            and (na, ca) != (nb, cb)
+            and na in (1, n) and nb in (1, n) and ca in (1, c) and cb in (1, c)
+        ):  # fmt: skip
+            out = np.empty((n, c), a.dtype)
+            for j in range(c):
+                f(a[:, j if ca > 1 else 0], b[:, j if cb > 1 else 0], out=out[:, j])
+            return out
+    return f(a, b)
+
+
+def vadd(a: Any, b: Any) -> Any:
+    """`a + b` (vectors, one broadcasting over the other), component by component."""
+    return _by_columns(np.add, a, b)
+
+
+def vsub(a: Any, b: Any) -> Any:
+    """`a - b` (vectors, one broadcasting over the other), component by component."""
+    return _by_columns(np.subtract, a, b)
+
+
+def vmul(a: Any, b: Any) -> Any:
+    """`a * b` (vectors, one broadcasting over the other), component by component."""
+    return _by_columns(np.multiply, a, b)
+
+
+def vdiv(a: Any, b: Any) -> Any:
+    """`a / b` (float vectors, one broadcasting over the other), component by component."""
+    return _by_columns(np.true_divide, a, b)
+
+
 # ---------------------------------------------------------------------------------------------
 # Built-ins (GLSL meanings, float32 arithmetic)
 
@@ -361,7 +413,11 @@ def clamp(x: Any, lo: Any, hi: Any) -> Any:
 
 
 def saturate(x: Any) -> Any:
-    return np.minimum(np.maximum(x, _ZERO), _ONE)
+    """`min(max(x, 0), 1)`, the second pass in place on the first's fresh array."""
+    t = np.maximum(x, _ZERO)
+    if type(t) is np.ndarray:
+        return np.minimum(t, _ONE, out=t)
+    return np.minimum(t, _ONE)
 
 
 def mix(x: Any, y: Any, a: Any) -> Any:
@@ -609,7 +665,7 @@ class _TextureData:
         return f
 
     def plane(self, k: int, c: int) -> np.ndarray:
-        """Channel c of level k as a contiguous (h * w,) array (single-channel gathers)."""
+        """Channel c of level k as a contiguous (h * w,) array (every gather reads planes)."""
         p = self._planes.get((k, c))
         if p is None:
             flat = self.flat(k)
@@ -685,24 +741,43 @@ def _wrap_coord(i: np.ndarray, n: int, wrap: str) -> np.ndarray:
             return i
         return np.mod(i, n, out=i)
     if wrap == "clamp":
-        np.maximum(i, 0, out=i)
-        return np.minimum(i, n - 1, out=i)
+        return np.clip(i, 0, n - 1, out=i)
     t = np.mod(i, 2 * n, out=i)  # mirrored repeat
     return np.where(t >= n, 2 * n - 1 - t, t)
 
 
 def _take(data: _TextureData, k: int, idx: np.ndarray, chans: tuple[int, ...]) -> np.ndarray:
-    """Texels at flat indices `idx` of level k: (L,) for one channel, else every channel
-    (L, C) (the caller picks channels once, after filtering)."""
+    """Texels at flat indices `idx` of level k, a fresh array: (L,) for one channel, else
+    (L, len(chans)), the channels `chans` in that order (gathered plane by plane: a 4-byte
+    gather is NumPy's fast path, a 12- or 16-byte row is not)."""
     if len(chans) == 1:
         return data.plane(k, chans[0]).take(idx)
-    return data.flat(k).take(idx, axis=0)
+    out = np.empty((idx.shape[0], len(chans)), F32)
+    for j, c in enumerate(chans):
+        data.plane(k, c).take(idx, out=out[:, j])
+    return out
 
 
-def _pick(t: np.ndarray, chans: tuple[int, ...]) -> np.ndarray:
-    if len(chans) == 1 or chans == tuple(range(t.shape[1])):
-        return t
-    return t[:, list(chans)]
+def _lerp_plane(plane: np.ndarray, i00: np.ndarray, i01: np.ndarray, i10: np.ndarray, i11: np.ndarray,
+                fx: np.ndarray, fy: np.ndarray) -> np.ndarray:
+    """lerp(lerp(t00, t01, fx), lerp(t10, t11, fx), fy) of one channel, every step in place
+    on fresh arrays."""
+    top = plane.take(i00)
+    t01 = plane.take(i01)
+    t01 -= top
+    t01 *= fx
+    top += t01
+    del t01
+    bot = plane.take(i10)
+    t11 = plane.take(i11)
+    t11 -= bot
+    t11 *= fx
+    bot += t11
+    del t11
+    bot -= top
+    bot *= fy
+    top += bot
+    return top
 
 
 def _filter_level(
@@ -715,7 +790,7 @@ def _filter_level(
         y = _wrap_coord(np.floor(v * F32(h)).astype(np.intp), h, wrap)
         y *= w
         y += x
-        return _pick(_take(data, k, y, chans), chans)
+        return _take(data, k, y, chans)
     fx = u * F32(w)
     fx -= F32(0.5)
     x0 = np.floor(fx)
@@ -733,26 +808,21 @@ def _filter_level(
     iy0 = _wrap_coord(iy0, h, wrap)
     iy0 *= w
     iy1 *= w
-    if len(chans) > 1:
-        fx = fx[:, None]
-        fy = fy[:, None]
-    # lerp(lerp(t00, t01, fx), lerp(t10, t11, fx), fy), every step in place on fresh arrays
-    top = _take(data, k, iy0 + ix0, chans)
-    t01 = _take(data, k, iy0 + ix1, chans)
-    t01 -= top
-    t01 *= fx
-    top += t01
-    del t01
-    bot = _take(data, k, iy1 + ix0, chans)
-    t11 = _take(data, k, iy1 + ix1, chans)
-    t11 -= bot
-    t11 *= fx
-    bot += t11
-    del t11
-    bot -= top
-    bot *= fy
-    top += bot
-    return _pick(top, chans)
+    i01 = iy0 + ix1  # flat indices of the four texels
+    i00 = iy0
+    i00 += ix0
+    i10 = iy1 + ix0
+    del ix0
+    i11 = iy1
+    i11 += ix1
+    del ix1, iy0, iy1
+    if len(chans) == 1:
+        return _lerp_plane(data.plane(k, chans[0]), i00, i01, i10, i11, fx, fy)
+    # one channel at a time: contiguous 1-D gathers and arithmetic, written into the columns
+    out = np.empty((u.shape[0], len(chans)), F32)
+    for j, c in enumerate(chans):
+        out[:, j] = _lerp_plane(data.plane(k, c), i00, i01, i10, i11, fx, fy)
+    return out
 
 
 def _parse_swizzle(swizzle: str | None) -> tuple[tuple[int, ...], bool]:
@@ -766,6 +836,8 @@ def _assemble(lead: tuple[int, ...], want: tuple[int, ...], scalar: bool, have: 
     texture has (`< have`), filling the others with 0 (alpha 1)."""
     present = tuple(dict.fromkeys(c for c in want if c < have))
     got = fetch(present) if present else None
+    if not scalar and present == want and len(want) > 1:  # `fetch` made these channels, in order
+        return got.reshape((lead or (1,)) + (len(want),))  # type: ignore[union-attr]
     if scalar:
         c = want[0]
         if c < have:
@@ -822,34 +894,83 @@ def _sample(tex: Texture, uv: Any, lod: Any, swizzle: str | None) -> np.ndarray:
 
         return _assemble(lead, want, scalar, tex.channels, fetch)
 
-    lod_l = np.broadcast_to(lod, lead).reshape(n)
-    k0, k1, f = _mip_weights(lod_l, q, filt)
-    kmin, kmax = int(k0.min()), int(k1.max())
-    if kmin == kmax:  # every lane on one level (e.g. magnification clamps every LOD to 0)
-        return _assemble(
-            lead, want, scalar, tex.channels, lambda chans: _filter_level(data, kmin, u, v, filt, wrap, chans)
-        )
-    g = _ONE - f
+    groups = _lod_plan(lod, lead, n, q, filt)
 
     def fetch_lanes(chans: tuple[int, ...]) -> np.ndarray:
-        # Each level filters only the lanes that read it, weighted (1 - f) as the lower and f
-        # as the upper level of a lane's pair.
-        out = np.zeros((n,) if len(chans) == 1 else (n, len(chans)), F32)
-        for k in range(kmin, kmax + 1):
-            w = np.where(k0 == k, g, _ZERO)
-            w += np.where((k1 == k) & (k1 != k0), f, _ZERO)
-            idx = np.flatnonzero(w)
-            if idx.size == 0:
-                continue
-            if idx.size == n:
-                s = _filter_level(data, k, u, v, filt, wrap, chans)
-                out += s * (w if len(chans) == 1 else w[:, None])
-                continue
-            s = _filter_level(data, k, u[idx], v[idx], filt, wrap, chans)
-            out[idx] += s * (w[idx] if len(chans) == 1 else w[idx][:, None])
+        # Each group of lanes (one pair of levels) filters its own lanes only:
+        # s0 * (1 - f) + s1 * f, or s0 where the LOD is whole.
+        out = np.empty((n,) if len(chans) == 1 else (n, len(chans)), F32)
+        for grp in groups:
+            idx = grp.idx
+            gu, gv = (u, v) if idx is None else (u[idx], v[idx])
+            s = _filter_level(data, grp.k0, gu, gv, filt, wrap, chans)
+            if grp.k1 != grp.k0:
+                g, f = (grp.g, grp.f) if len(chans) == 1 else (grp.g[:, None], grp.f[:, None])
+                s *= g
+                t = _filter_level(data, grp.k1, gu, gv, filt, wrap, chans)
+                t *= f
+                s += t
+                del t
+            if idx is None:
+                return s
+            out[idx] = s
         return out
 
     return _assemble(lead, want, scalar, tex.channels, fetch_lanes)
+
+
+@dataclass(frozen=True)
+class _LodGroup:
+    """The lanes `idx` (None: every lane) whose LOD reads levels k0 and k1 (k1 == k0: one
+    level), with their weights `g = 1 - f` and `f`."""
+
+    k0: int
+    k1: int
+    idx: np.ndarray | None
+    g: np.ndarray | None
+    f: np.ndarray | None
+
+
+def _lod_groups(lod_l: np.ndarray, q: int, filt: str) -> list[_LodGroup]:
+    n = lod_l.shape[0]
+    if n == 0:
+        return []
+    k0, k1, f = _mip_weights(lod_l, q, filt)
+    key = k0 * (q + 1)
+    key += k1
+    lo = int(key.min())
+    counts = np.bincount(key - lo)
+    groups = []
+    for c in np.flatnonzero(counts):
+        a, b = divmod(int(c) + lo, q + 1)
+        idx = None if counts[c] == n else np.flatnonzero(key == int(c) + lo)
+        if a == b:
+            groups.append(_LodGroup(a, b, idx, None, None))
+        else:
+            fg = f if idx is None else f[idx]
+            groups.append(_LodGroup(a, b, idx, _ONE - fg, fg))
+    return groups
+
+
+def _lod_plan(lod: np.ndarray, lead: tuple[int, ...], n: int, q: int, filt: str) -> list[_LodGroup]:
+    """The lane groups of a per-lane LOD, computed once per LOD array and invocation: arrays
+    are never written in place once bound, so the same array object (checked through a weak
+    reference, forgotten when it dies) has the same groups. A loop-invariant LOD is grouped
+    once, not at every read (and once more after each `LoopLanes` compaction, which gathers it)."""
+    cache = _PLANS.get()
+    if cache is None or lod.shape != lead or lod.ndim != 1:
+        return _lod_groups(np.broadcast_to(lod, lead).reshape(n), q, filt)
+    key = (id(lod), q, filt)
+    hit = cache.get(key)
+    if hit is not None and hit[0]() is lod:
+        return hit[1]
+    groups = _lod_groups(lod, q, filt)
+    try:
+        ref = weakref.ref(lod, lambda _r, key=key, cache=cache: cache.pop(key, None))
+    except TypeError:  # pragma: no cover - ndarrays take weak references
+        return groups
+    cache[key] = (ref, groups)
+    return groups
 
 
 def sample_lod(tex: Texture, uv: Any, lod: Any, swizzle: str | None = None) -> np.ndarray:

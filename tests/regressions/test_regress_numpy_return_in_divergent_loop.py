@@ -18,7 +18,9 @@ overwrites `_ret`. The emitted code is
 right.)
 What must hold: NumPy, GL and WebGPU agree; the left half is 1.0 (the first iteration returns),
 the right half 0.25 (the loop never runs).
-When fixed: delete "loop_return" from `KNOWN_BUGS` in tests/fuzz/generator.py.
+Fixed: `masked_loop` in the backend now also emits `_loop1 = _loop1 & ~_done` after a body
+that ends with a return (a body whose end no lane reaches), not only after one with a
+`continue` mask; "loop_return" is out of `KNOWN_BUGS` in tests/fuzz/generator.py.
 """
 
 import numpy as np
@@ -41,7 +43,6 @@ LOOPS = {
 }
 
 
-@pytest.mark.xfail(strict=True, reason="NumPy backend: a return doesn't take lanes out of a divergent loop")
 @pytest.mark.parametrize("loop", sorted(LOOPS))
 def test_a_return_in_a_divergent_loop_ends_the_loop_for_that_lane(loop: str) -> None:
     from shaderkit.api import load_source

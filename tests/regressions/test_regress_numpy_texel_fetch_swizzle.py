@@ -11,7 +11,9 @@ its output for the distinct channels asked for, but `_take` returns all four, so
 - `texel_fetch(t, c).wzyx` (4 distinct channels, reordered) returns `.xyzw`: wrong values.
 One channel (`.y`, `.yyyy`, `[2]`) and `sample` / `sample_lod` with any swizzle are right.
 What must hold: NumPy, GL and WebGPU agree on every swizzle of a texel_fetch.
-When fixed: delete "texel_fetch_swizzle" from `KNOWN_BUGS` in tests/fuzz/generator.py.
+Fixed: `texel_fetch`'s `fetch` passes what `_take` returns through `_pick(..., chans)`, so
+it holds the asked channels in the asked order, as `_filter_level` already did;
+"texel_fetch_swizzle" is out of `KNOWN_BUGS` in tests/fuzz/generator.py.
 """
 
 import pytest
@@ -33,7 +35,6 @@ RETURNS = {
 }
 
 
-@pytest.mark.xfail(strict=True, reason="npshader.texel_fetch ignores or crashes on multi-channel swizzles")
 @pytest.mark.parametrize("swizzle", sorted(RETURNS))
 def test_numpy_swizzles_a_texel_fetch_like_the_drivers(swizzle: str) -> None:
     from fuzz.differential import Runtimes, check_source
