@@ -500,7 +500,7 @@ class _BodyWriter:
                 comps = "".join(_COMPONENTS[i] for i in e.components)
                 return f"{self.operand(e.base, PRIMARY)}.{comps}", PRIMARY
             case ir.Index():
-                return f"{self.operand(e.base, PRIMARY)}[{self.text(e.index)}]", PRIMARY
+                return self.index(e)
             case ir.Unary():
                 return self.unary(e)
             case ir.Binary():
@@ -518,6 +518,27 @@ class _BodyWriter:
                 args = e.args if isinstance(e, ir.Construct) else (e.operand,)
                 return self.call(self.type(e.type), map(self.text, args)), PRIMARY
         raise TypeError(f"not an IR expression: {e!r}")
+
+    def index(self, e: ir.Index) -> tuple[str, int]:
+        """`v[i]`, never as an index of a swizzle: Mesa (22.3 llvmpipe) drops the swizzle of
+        `u.member.zyx[0]` on uniform storage and reads `u.member[0]`
+        (tests/regressions/test_regress_glsl_index_of_uniform_swizzle.py). A constant index into
+        a swizzle is its component (`.z`); a computed index into a swizzle indexes the swizzled
+        vector through a constant vector of component numbers; an index into a per-component
+        conversion is taken before converting (so it meets the swizzle under it)."""
+        base, i = e.base, e.index
+        if isinstance(base.type, Vector):
+            k = i.value if isinstance(i, ir.Literal) and isinstance(i.value, int) else None
+            if isinstance(base, ir.Swizzle):
+                if k is not None and 0 <= k < len(base.components):
+                    return f"{self.operand(base.base, PRIMARY)}.{_COMPONENTS[base.components[k]]}", PRIMARY
+                picks = ", ".join(str(c) for c in base.components)
+                table = self.d.types[Vector(Kind.INT, len(base.components)).name]
+                return f"{self.operand(base.base, PRIMARY)}[{table}({picks})[{self.text(i)}]]", PRIMARY
+            if isinstance(base, ir.Convert) and isinstance(base.operand.type, Vector):
+                inner = ir.Index(base.operand, i, Scalar(base.operand.type.kind), e.span)
+                return self.call(self.type(e.type), [self.text(inner)]), PRIMARY
+        return f"{self.operand(base, PRIMARY)}[{self.text(i)}]", PRIMARY
 
     def unary(self, e: ir.Unary) -> tuple[str, int]:
         if e.op is ir.UnaryOp.NOT and isinstance(e.type, Vector):

@@ -15,7 +15,6 @@ process (ARCHITECTURE.md, "Known traps").
 
 from __future__ import annotations
 
-import os
 from dataclasses import dataclass
 from typing import Any
 
@@ -71,30 +70,15 @@ def get_render_device() -> tuple[Any, set[str]]:
         return _DEVICE["device"], _DEVICE["features"]
     if "error" in _DEVICE:
         raise WebGpuUnavailable(_DEVICE["error"])
-    try:
-        import wgpu
+    from shaderkit.validate import naga
 
-        from shaderkit.validate import naga
-    except ImportError as exc:
-        _DEVICE["error"] = f"wgpu is not installed ({exc})"
-        raise WebGpuUnavailable(_DEVICE["error"]) from exc
-    env = os.environ.get("SHADERKIT_WGPU_BACKENDS")
     try:
-        naga.configure_backends([b.strip() for b in env.split(",") if b.strip()] if env else ["Vulkan"])
-    except RuntimeError:
-        pass  # the instance already exists (the validator or the runtime made it): use it
-    try:
-        adapter = wgpu.gpu.request_adapter_sync(power_preference="high-performance")
-        if adapter is None:
-            found = wgpu.gpu.enumerate_adapters_sync()
-            adapter = found[0] if found else None
-        if adapter is None:
-            raise WebGpuUnavailable("wgpu found no adapter (Vulkan: install mesa-vulkan-drivers for lavapipe)")
+        adapter = naga.request_adapter("high-performance")
         features = {f for f in _WANTED_FEATURES if f in adapter.features}
         device = adapter.request_device_sync(required_features=sorted(features), label="shaderkit-render")
-    except WebGpuUnavailable as exc:
+    except naga.NagaUnavailable as exc:
         _DEVICE["error"] = str(exc)
-        raise
+        raise WebGpuUnavailable(_DEVICE["error"]) from exc
     except Exception as exc:  # wgpu raises plain RuntimeErrors when no backend works
         _DEVICE["error"] = f"wgpu could not create a device: {type(exc).__name__}: {exc}"
         raise WebGpuUnavailable(_DEVICE["error"]) from exc

@@ -79,36 +79,19 @@ class _Wgpu:
             return self.device
         if self.error is not None:
             raise WebGpuUnavailable(self.error)
-        try:
-            import wgpu
+        from shaderkit.validate import naga
 
-            from shaderkit.validate import naga
-        except ImportError as exc:
-            self.error = f"wgpu is not installed ({exc})"
-            raise WebGpuUnavailable(self.error) from exc
-        env = os.environ.get("SHADERKIT_WGPU_BACKENDS")
-        backends = [b.strip() for b in env.split(",") if b.strip()] if env else ["Vulkan"]
         try:
-            naga.configure_backends(backends)  # the one instance the validator shares
-        except RuntimeError:
-            pass  # the instance already exists (naga made it): use what it has
-        try:
-            adapter = wgpu.gpu.request_adapter_sync(power_preference="high-performance")
-            if adapter is None:
-                found = wgpu.gpu.enumerate_adapters_sync()
-                adapter = found[0] if found else None
-            if adapter is None:
-                raise WebGpuUnavailable(f"wgpu found no adapter for backends {backends} "
-                                        "(Vulkan: install mesa-vulkan-drivers for lavapipe)")
+            adapter = naga.request_adapter("high-performance")
             features = [f for f in ("float32-filterable",) if f in adapter.features]
             self.device = adapter.request_device_sync(required_features=features, label="shaderkit-runtime")
             self.adapter = adapter
-        except WebGpuUnavailable as exc:
+        except naga.NagaUnavailable as exc:
             self.error = str(exc)
-            raise
+            raise WebGpuUnavailable(self.error) from exc
         except Exception as exc:  # wgpu raises plain RuntimeErrors when no backend works
             detail = str(exc).strip() or "(no message)"
-            self.error = f"no usable wgpu adapter for backends {backends}: {type(exc).__name__}: {detail}"
+            self.error = f"wgpu could not create a device: {type(exc).__name__}: {detail}"
             raise WebGpuUnavailable(self.error) from exc
         half = os.environ.get("SHADERKIT_WGPU_TEXTURES") == "rgba16float"
         self.texture_format = "rgba32float" if features and not half else "rgba16float"

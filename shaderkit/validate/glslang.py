@@ -13,6 +13,9 @@ import shutil
 import subprocess
 import sys
 import tempfile
+from collections.abc import Sequence
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass
 from pathlib import Path
 
 from shaderkit.backends.common import Emitted
@@ -20,9 +23,10 @@ from shaderkit.diagnostics import NO_SPAN, Diagnostic, Span
 from shaderkit.ir.nodes import Stage
 from shaderkit.targets import load_table
 
-__all__ = ["ToolNotFoundError", "find_tool", "validate_glsl", "validate_spirv"]
+__all__ = ["GlslJob", "ToolNotFoundError", "find_tool", "validate_glsl", "validate_glsl_batch", "validate_spirv"]
 
 TIMEOUT_S = 60
+BATCH_FILES = 256  # files per glslangValidator process in `validate_glsl_batch`
 
 # `ERROR: 0:12: 'foo' : no matching overloaded function found` (0 is the stdin string's index);
 # messages without a line (`ERROR: Linking fragment stage: ...`) match with line None.
@@ -82,6 +86,179 @@ def _tool(name: str) -> tuple[str, dict[str, str] | None]:
     return path, None
 
 
+@dataclass(frozen=True)
+class GlslJob:
+    """One shader for `validate_glsl_batch`: the arguments of one `validate_glsl` call."""
+
+    emitted: Emitted
+    stage: Stage
+    profile: str
+    entry_span: Span | None = None
+
+
+def validate_glsl_batch(jobs: Sequence[GlslJob], *, workers: int | None = None) -> list[list[Diagnostic]]:
+    """`validate_glsl` for many shaders, with few processes: `result[i]` is job i's diagnostics.
+
+    glsl330 and gles300 shaders are compiled together, up to `BATCH_FILES` per glslangValidator
+    process: given many files and no `-l`, glslang compiles each on its own and prints each
+    file's name before that file's messages, so every message is attributed to its job (and its
+    line mapped through that job's source map). What this mode leaves out is glslang's
+    single-stage link step (`-l`), which `validate_glsl` runs: a missing `main`, recursion,
+    a called function without a body, mixed `gl_FragColor` and user outputs. The backends always
+    write `main`, never write prototypes, and the checker refuses recursion (E071), and the GL
+    runtime links every program for real; `validate_glsl` still links.
+    glsl450 needs `-V` (Vulkan rules), and then glslang links every file of an invocation into
+    one SPIR-V module per stage (two fragment shaders clash), so a glsl450 process takes at most
+    one shader of each stage (a vertex, a fragment and a compute shader, from any jobs: they are
+    linked, and each stage's SPIR-V goes to its own file, `vert.spv` ..., for spirv-val). If
+    glslang reports any error there (a shader's own, or a vertex/fragment interface mismatch
+    between unrelated jobs), the group's jobs are validated again one at a time, so a verdict
+    is always the one `validate_glsl` gives. The processes run on `workers` threads (default:
+    the CPU count).
+    A batch whose process fails in a way the output does not explain (a crash, a missing file
+    header) is validated again one job at a time, so one bad shader cannot hide another's
+    verdict. Raises what `validate_glsl` raises (ValueError, ToolNotFoundError).
+    """
+    profiles = load_table("glsl")["profiles"]
+    for job in jobs:
+        _check_profile(job.emitted, job.profile, profiles)
+    results: list[list[Diagnostic] | None] = [None] * len(jobs)
+    batched = [i for i, j in enumerate(jobs) if j.profile != "glsl450"]
+    vulkan = [i for i, j in enumerate(jobs) if j.profile == "glsl450"]
+    if vulkan:
+        find_tool("spirv-val")  # missing: raise before starting anything
+    chunks = [batched[k : k + BATCH_FILES] for k in range(0, len(batched), BATCH_FILES)]
+    groups: list[dict[str, int]] = []  # glsl450: stage extension -> job, one job per stage
+    for i in vulkan:
+        ext = jobs[i].stage.extension
+        group = next((g for g in groups if ext not in g), None)
+        if group is None:
+            groups.append(group := {})
+        group[ext] = i
+    tasks = [("batch", c) for c in chunks] + [("spirv", list(g.values())) for g in groups]
+    if not tasks:
+        return []
+
+    def run(task: tuple[str, list[int]]) -> None:
+        kind, idx = task
+        found = _compile_many([jobs[i] for i in idx]) if kind == "batch" else _compile_spirv([jobs[i] for i in idx])
+        if found is not None:
+            for i, ds in zip(idx, found, strict=True):
+                results[i] = ds
+            return
+        for i in idx:
+            j = jobs[i]
+            results[i] = validate_glsl(j.emitted, j.stage, j.profile, entry_span=j.entry_span)
+
+    n = min(len(tasks), workers if workers is not None else (os.cpu_count() or 1))
+    if n <= 1:
+        for t in tasks:
+            run(t)
+    else:
+        with ThreadPoolExecutor(max_workers=n) as pool:
+            list(pool.map(run, tasks))
+    return [r if r is not None else [] for r in results]
+
+
+def _compile_many(jobs: Sequence[GlslJob]) -> list[list[Diagnostic]] | None:
+    """One glslangValidator process (no -l, no -V) for `jobs`; None when its output can't be
+    attributed file by file (the caller then validates each job alone)."""
+    if len(jobs) == 1:  # glslang names the files only when there are several; alone, -l is free
+        j = jobs[0]
+        return [validate_glsl(j.emitted, j.stage, j.profile, entry_span=j.entry_span)]
+    glslang, env = _tool("glslangValidator")
+    with tempfile.TemporaryDirectory(prefix="shaderkit-glslang-") as tmp:
+        names = []
+        for k, job in enumerate(jobs):
+            name = f"{k:04d}.{job.stage.extension}"  # the extension gives glslang the stage
+            Path(tmp, name).write_text(job.emitted.text, encoding="utf-8")
+            names.append(name)
+        try:
+            proc = subprocess.run([glslang, *names], cwd=tmp, capture_output=True, text=True,
+                                  timeout=TIMEOUT_S + len(jobs) // 4, env=env)
+        except subprocess.TimeoutExpired:
+            return None
+    # Each file's messages follow a line holding just its name (in the order given).
+    where = {name: k for k, name in enumerate(names)}
+    per_file: list[list[str]] = [[] for _ in jobs]
+    seen: list[int] = []
+    current: int | None = None
+    for raw in proc.stdout.splitlines():
+        name = raw.strip()
+        if name in where:
+            current = where[name]
+            seen.append(current)
+        elif current is None:
+            if name:
+                return None  # output before the first file's header: not attributable
+        else:
+            per_file[current].append(raw)
+    # glslang exits 2 when some file failed to compile; anything else (or a lost header) is a
+    # failure the messages do not explain
+    if seen != list(range(len(jobs))) or proc.returncode not in (0, 2) or proc.stderr.strip():
+        return None
+    out = []
+    for job, lines in zip(jobs, per_file, strict=True):
+        diags = _glslang_diagnostics("\n".join(lines), job.emitted, job.entry_span or NO_SPAN)
+        out.append(diags)
+    if proc.returncode == 2 and not any(d.severity == "error" for ds in out for d in ds):
+        return None
+    return out
+
+
+def _compile_spirv(jobs: Sequence[GlslJob]) -> list[list[Diagnostic]] | None:
+    """One `glslangValidator -V` process for glsl450 jobs of distinct stages, then spirv-val on
+    each stage's SPIR-V; None when glslang reports any error (the caller validates each job
+    alone: an error may come from linking unrelated shaders together)."""
+    if len(jobs) == 1:
+        j = jobs[0]
+        return [validate_glsl(j.emitted, j.stage, j.profile, entry_span=j.entry_span)]
+    glslang, env = _tool("glslangValidator")
+    with tempfile.TemporaryDirectory(prefix="shaderkit-glslang-") as tmp:
+        names = []
+        for k, job in enumerate(jobs):
+            name = f"{k:04d}.{job.stage.extension}"
+            Path(tmp, name).write_text(job.emitted.text, encoding="utf-8")
+            names.append(name)
+        args = [glslang, "-l", "-V", "--target-env", "vulkan1.0", *names]  # writes <stage>.spv
+        try:
+            proc = subprocess.run(args, cwd=tmp, capture_output=True, text=True, timeout=TIMEOUT_S, env=env)
+        except subprocess.TimeoutExpired:
+            return None
+        out = proc.stdout + proc.stderr
+        if proc.returncode != 0 or "ERROR" in out:
+            return None
+        # messages (warnings) name their file: `WARNING: 0001.frag:3: ...`
+        per_file: dict[str, list[str]] = {n: [] for n in names}
+        for raw in out.splitlines():
+            line = raw.strip()
+            if not line or line in per_file:
+                continue
+            m = _GLSLANG_LINE.match(line)
+            if m is None or m["file"] not in per_file:
+                return None  # a message of no one file
+            per_file[m["file"]].append(line)
+        found = []
+        for job, name in zip(jobs, names, strict=True):
+            fallback = job.entry_span or NO_SPAN
+            diags = _glslang_diagnostics("\n".join(per_file[name]), job.emitted, fallback)
+            spv = Path(tmp, f"{job.stage.extension}.spv")
+            if not spv.is_file():
+                return None
+            diags += validate_spirv(spv, span=fallback)
+            found.append(diags)
+    return found
+
+
+def _check_profile(emitted: Emitted, profile: str, profiles: dict) -> None:
+    if profile not in profiles:
+        raise ValueError(f"unknown GLSL profile {profile!r}; expected one of {', '.join(profiles)}")
+    version = profiles[profile]["version"]
+    first = emitted.text.split("\n", 1)[0].strip()
+    if first != version:  # glslang would silently check another dialect
+        raise ValueError(f"the text is not {profile}: it starts {first!r}, not {version!r}")
+
+
 def validate_glsl(
     emitted: Emitted, stage: Stage, profile: str, *, entry_span: Span | None = None
 ) -> list[Diagnostic]:
@@ -91,13 +268,7 @@ def validate_glsl(
     its line; lines that come from no user code, and SPIR-V validation errors, are reported at
     `entry_span` (the entry point's span; pass it so they land somewhere useful).
     """
-    profiles = load_table("glsl")["profiles"]
-    if profile not in profiles:
-        raise ValueError(f"unknown GLSL profile {profile!r}; expected one of {', '.join(profiles)}")
-    version = profiles[profile]["version"]
-    first = emitted.text.split("\n", 1)[0].strip()
-    if first != version:  # glslang would silently check another dialect
-        raise ValueError(f"the text is not {profile}: it starts {first!r}, not {version!r}")
+    _check_profile(emitted, profile, load_table("glsl")["profiles"])
     glslang, env = _tool("glslangValidator")
     spirv_val = find_tool("spirv-val") if profile == "glsl450" else None
     fallback = entry_span or NO_SPAN

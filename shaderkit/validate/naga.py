@@ -7,8 +7,12 @@ against fragment inputs, workgroup sizes against device limits. So, by default, 
 per entry point is also created: compute entries get a compute pipeline; a fragment entry is
 paired with the module's vertex entry that produces its input struct (else with a generated
 vertex stage that produces exactly its inputs); a vertex entry with no fragment partner gets a
-trivial fragment stage. The device asks for WebGPU's default limits, so a pass here means the
-module is portable, not just accepted by this adapter.
+trivial fragment stage. Each pipeline gets an explicit layout built from the module's
+`@group @binding` declarations, as the runtimes bind them (not `layout="auto"`, which refuses a
+texture the two stages use differently: see `_explicit_layout`; a pipeline that fails with it
+is tried once more with "auto", so a layout this file gets wrong cannot fail a valid module).
+The device asks for WebGPU's default limits, so a pass here means the module is portable, not
+just accepted by this adapter.
 
 Errors come back as `Diagnostic(code="E901", message="naga: ...")` at the DSL span that the
 emitted line maps to (`Emitted.source_map`).
@@ -125,28 +129,65 @@ def configure_backends(backends: Sequence[str] = ("Vulkan",)) -> None:
     _STATE.configured = True
 
 
+_VULKAN_ICD_DIRS = ("/usr/share/vulkan/icd.d", "/etc/vulkan/icd.d", "/usr/local/share/vulkan/icd.d")
+
+
+def _prepare_instance() -> None:
+    """Before wgpu makes its one instance: pick its backends and quiet the drivers.
+
+    Backends: SHADERKIT_WGPU_BACKENDS (e.g. "GL") if set, else Vulkan where a Vulkan driver is
+    installed (wgpu's GL adapter would share EGL with moderngl in the same process and break it),
+    else whatever wgpu finds. Mesa's Wayland probe prints "error: XDG_RUNTIME_DIR is invalid"
+    on stderr when that is unset: give it a private empty folder (there is no display anyway).
+    """
+    if not os.environ.get("XDG_RUNTIME_DIR"):
+        import tempfile
+
+        os.environ["XDG_RUNTIME_DIR"] = tempfile.mkdtemp(prefix="shaderkit-xdg-")
+    if _STATE.configured or _STATE.device is not None:
+        return
+    env = os.environ.get("SHADERKIT_WGPU_BACKENDS")
+    if env:
+        configure_backends([b.strip() for b in env.split(",") if b.strip()])
+    elif os.environ.get("VK_ICD_FILENAMES") or any(
+        os.path.isdir(d) and any(f.endswith(".json") for f in os.listdir(d)) for d in _VULKAN_ICD_DIRS
+    ):
+        configure_backends(["Vulkan"])
+
+
+def request_adapter(power_preference: str) -> Any:
+    """wgpu's adapter for this process's instance (see `_prepare_instance`); raises
+    `NagaUnavailable` saying why there is none. The validator, the runtime and the renderer
+    all come through here, so they share one instance and one choice of backends."""
+    _prepare_instance()
+    try:
+        import wgpu
+    except ImportError as exc:  # pragma: no cover - depends on the environment
+        raise NagaUnavailable(f"wgpu is not installed ({exc})") from exc
+    try:
+        adapter = wgpu.gpu.request_adapter_sync(power_preference=power_preference)
+        if adapter is None:
+            found = wgpu.gpu.enumerate_adapters_sync()
+            adapter = found[0] if found else None
+    except Exception as exc:  # wgpu raises plain RuntimeErrors when no backend works
+        detail = str(exc).strip() or "(no message)"
+        raise NagaUnavailable(f"no usable wgpu adapter for backends {_STATE.backends or 'any'}: "
+                              f"{type(exc).__name__}: {detail}") from exc
+    if adapter is None:
+        raise NagaUnavailable(f"wgpu found no adapter for backends {_STATE.backends or 'any'} "
+                              "(Vulkan: install mesa-vulkan-drivers for lavapipe)")
+    return adapter
+
+
 def get_device() -> Any:
     """The process-wide validation device (created on first use). Raises `NagaUnavailable`."""
     if _STATE.device is not None:
         return _STATE.device
     if _STATE.error is not None:
         raise NagaUnavailable(_STATE.error)
-    env = os.environ.get("SHADERKIT_WGPU_BACKENDS")
-    if env and not _STATE.configured:
-        configure_backends([b.strip() for b in env.split(",") if b.strip()])  # e.g. "GL" in CI
     t0 = time.perf_counter()
     try:
-        import wgpu
-    except ImportError as exc:  # pragma: no cover - depends on the environment
-        _STATE.error = f"wgpu is not installed ({exc})"
-        raise NagaUnavailable(_STATE.error) from exc
-    try:
-        adapter = wgpu.gpu.request_adapter_sync(power_preference="low-power")
-        if adapter is None:
-            adapters = wgpu.gpu.enumerate_adapters_sync()
-            adapter = adapters[0] if adapters else None
-        if adapter is None:
-            raise NagaUnavailable("wgpu found no adapter (no Vulkan ICD such as lavapipe, no GL through EGL)")
+        adapter = request_adapter("low-power")
         limits = {k: min(v, adapter.limits[k]) for k, v in _PORTABLE_LIMITS.items() if k in adapter.limits}
         _STATE.device = adapter.request_device_sync(required_limits=limits, label="shaderkit-naga")
         _STATE.adapter = adapter
@@ -443,6 +484,121 @@ def _vertex_format(type_: str) -> str | None:
     return f"{base}x{n}" if n else base
 
 
+# `@group(0) @binding(1) var<uniform> name: Type;` (the address space is absent for handles)
+_GLOBAL = re.compile(r"@group\((\d+)\)\s*@binding\((\d+)\)\s*var\s*(?:<([^>]*)>)?\s*(\w+)\s*:\s*([^;]+);")
+_FN = re.compile(r"\bfn\s+(\w+)\s*\(")
+_IDENT = re.compile(r"\b[A-Za-z_]\w*\b")
+_VIEW_DIMENSIONS = {
+    "texture_1d": "1d", "texture_2d": "2d", "texture_2d_array": "2d-array", "texture_3d": "3d",
+    "texture_cube": "cube", "texture_cube_array": "cube-array", "texture_multisampled_2d": "2d",
+}
+_SAMPLE_TYPES = {"f32": "float", "i32": "sint", "u32": "uint"}
+
+
+@dataclass(frozen=True)
+class _Global:
+    group: int
+    binding: int
+    name: str
+    layout: dict  # the bind group layout entry, less binding and visibility
+
+
+def _globals(text: str) -> list[_Global] | None:
+    """The module's resource variables and the explicit layout entry each needs; None when one
+    is of a kind this does not describe (the caller falls back to `layout="auto"`).
+
+    Textures are filterable floats and samplers filtering, as the WebGPU runtime binds them
+    (`shaderkit/runtime/webgpu.py`): any sampled-texture use is valid against that layout.
+    """
+    out = []
+    for m in _GLOBAL.finditer(re.sub(r"//[^\n]*", "", text)):
+        group, binding, space, name, type_ = int(m[1]), int(m[2]), (m[3] or "").replace(" ", ""), m[4], m[5].strip()
+        entry: dict
+        if space == "uniform":
+            entry = {"buffer": {"type": "uniform"}}
+        elif space.startswith("storage"):
+            entry = {"buffer": {"type": "storage" if space.endswith("read_write") else "read-only-storage"}}
+        elif type_ in ("sampler", "sampler_comparison"):
+            entry = {"sampler": {"type": "filtering" if type_ == "sampler" else "comparison"}}
+        else:
+            t = re.fullmatch(r"(texture_\w+?)\s*<\s*(\w+)\s*>", type_)
+            if t is None or t[1] not in _VIEW_DIMENSIONS or t[2] not in _SAMPLE_TYPES:
+                return None
+            sample = _SAMPLE_TYPES[t[2]]
+            multi = t[1] == "texture_multisampled_2d"
+            if sample == "float" and multi:
+                sample = "unfilterable-float"  # multisampled float textures cannot be filterable
+            entry = {"texture": {"sample_type": sample, "view_dimension": _VIEW_DIMENSIONS[t[1]],
+                                 "multisampled": multi}}
+        out.append(_Global(group, binding, name, entry))
+    return out
+
+
+def _function_refs(text: str) -> dict[str, set[str]]:
+    """For each function of the module, the identifiers its body mentions."""
+    code = re.sub(r"//[^\n]*", "", text)
+    out: dict[str, set[str]] = {}
+    for m in _FN.finditer(code):
+        start = code.find("{", m.end())
+        if start < 0:
+            continue
+        depth, i = 0, start
+        while i < len(code):
+            depth += {"{": 1, "}": -1}.get(code[i], 0)
+            i += 1
+            if depth == 0:
+                break
+        out[m[1]] = set(_IDENT.findall(code, start, i)) | set(_IDENT.findall(code, m.end(), start))
+    return out
+
+
+def _reachable(entry: str, refs: dict[str, set[str]]) -> set[str]:
+    """Every identifier `entry` mentions, through the functions it calls (a textual superset of
+    the globals it uses: an extra name only widens a binding's visibility)."""
+    seen, todo, names = {entry}, [entry], set()
+    while todo:
+        for name in refs.get(todo.pop(), ()):
+            names.add(name)
+            if name in refs and name not in seen:
+                seen.add(name)
+                todo.append(name)
+    return names
+
+
+def _explicit_layout(device: Any, text: str, stages: Sequence[tuple[str, str]]) -> Any:
+    """A pipeline layout for entry points `stages` ((stage, name) pairs of this module), or
+    "auto" where the module declares something `_globals` does not describe.
+
+    wgpu's `layout="auto"` derives each stage's bind group layout on its own and refuses a
+    binding the stages derive differently: a texture only loaded or sized in the vertex stage
+    is unfilterable-float there, filterable where the fragment stage samples it ("Derived bind
+    group layout type is not consistent between stages"), though the module is valid and runs
+    with the layout a host gives it (tests/regressions/test_regress_naga_auto_layout_texture.py).
+    So the layout is built here, the way the runtimes build it: each binding a stage reaches is
+    visible to that stage (per-stage limits count as with "auto").
+    """
+    import wgpu
+
+    globals_ = _globals(text)
+    if globals_ is None:
+        return "auto"
+    refs = _function_refs(text)
+    flags = {"vertex": wgpu.ShaderStage.VERTEX, "fragment": wgpu.ShaderStage.FRAGMENT,
+             "compute": wgpu.ShaderStage.COMPUTE}
+    reach = [(flags[stage], _reachable(name, refs)) for stage, name in stages]
+    groups: dict[int, list[dict]] = {}
+    for g in globals_:
+        vis = 0
+        for flag, names in reach:
+            if g.name in names:
+                vis |= flag
+        if vis:
+            groups.setdefault(g.group, []).append({"binding": g.binding, "visibility": vis, **g.layout})
+    layouts = [device.create_bind_group_layout(entries=groups.get(i, []))
+               for i in range(max(groups) + 1 if groups else 0)]
+    return device.create_pipeline_layout(bind_group_layouts=layouts)
+
+
 def _check_pipelines(device: Any, module: Any, text: str) -> list[_Failure]:
     import wgpu
 
@@ -457,9 +613,12 @@ def _check_pipelines(device: Any, module: Any, text: str) -> list[_Failure]:
         st = _STATE.stats
         try:
             st.pipelines += 1
-            make()
+            make(explicit=True)
         except wgpu.GPUError as exc:
-            failures.append(_Failure(_message(exc), entry))
+            try:  # a layout this file got wrong must not fail a module "auto" accepts
+                make(explicit=False)
+            except wgpu.GPUError:
+                failures.append(_Failure(_message(exc), entry))
 
     def vertex_state(entry: _Entry) -> dict:
         buffers = []
@@ -477,26 +636,31 @@ def _check_pipelines(device: Any, module: Any, text: str) -> list[_Failure]:
     def fragment_state(mod: Any, name: str, outputs: int = 1) -> dict:
         return {"module": mod, "entry_point": name, "targets": [{"format": target}] * max(1, outputs)}
 
+    def layout(explicit: bool, *stages: _Entry) -> Any:
+        return _explicit_layout(device, text, [(s.stage, s.name) for s in stages]) if explicit else "auto"
+
     for e in entries:
         if e.stage == "compute":
-            attempt(e, lambda e=e: device.create_compute_pipeline(
-                layout="auto", compute={"module": module, "entry_point": e.name}))  # fmt: skip
+            attempt(e, lambda explicit, e=e: device.create_compute_pipeline(
+                layout=layout(explicit, e), compute={"module": module, "entry_point": e.name}))  # fmt: skip
         elif e.stage == "fragment":
             partner = vertex_by_output.get(_split_params(e.params)[0][1]) if e.params.strip() else None
             if partner is not None:
                 paired.add(partner.name)
                 vs = vertex_state(partner)
+                stages = (partner, e)
             else:
                 stub = _stub_vertex(_interface(_split_params(e.params), structs))
                 vs = {"module": device.create_shader_module(code=stub, label="stub"), "entry_point": "v"}
+                stages = (e,)
             outputs = _fragment_outputs(e, structs)
-            attempt(e, lambda e=e, vs=vs, n=outputs: device.create_render_pipeline(
-                layout="auto", vertex=vs, fragment=fragment_state(module, e.name, n)))  # fmt: skip
+            attempt(e, lambda explicit, e=e, vs=vs, n=outputs, stages=stages: device.create_render_pipeline(
+                layout=layout(explicit, *stages), vertex=vs, fragment=fragment_state(module, e.name, n)))  # fmt: skip
     for e in entries:
         if e.stage == "vertex" and e.name not in paired:
             fs = device.create_shader_module(code=_STUB_FRAGMENT, label="stub")
-            attempt(e, lambda e=e, fs=fs: device.create_render_pipeline(
-                layout="auto", vertex=vertex_state(e), fragment=fragment_state(fs, "f")))  # fmt: skip
+            attempt(e, lambda explicit, e=e, fs=fs: device.create_render_pipeline(
+                layout=layout(explicit, e), vertex=vertex_state(e), fragment=fragment_state(fs, "f")))  # fmt: skip
     return failures
 
 

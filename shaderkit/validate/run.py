@@ -1,6 +1,8 @@
-"""Validate one emitted output with the validator its target needs."""
+"""Validate emitted outputs with the validator each target needs."""
 
 from __future__ import annotations
+
+from collections.abc import Sequence
 
 from shaderkit.diagnostics import Diagnostic, Span
 from shaderkit.emit import GLSL_TARGETS, Output
@@ -21,13 +23,57 @@ def validate_output(program: Program, out: Output) -> list[Diagnostic]:
         except ToolNotFoundError as e:
             return [_unavailable(program, f"cannot validate {out.filename}: {e}")]
     if out.target == "wgsl":
-        from shaderkit.validate.naga import NagaUnavailable, validate_wgsl
-
-        try:
-            return validate_wgsl(out.emitted)
-        except NagaUnavailable as e:
-            return [_unavailable(program, f"cannot validate {out.filename}: no WebGPU adapter for naga ({e})")]
+        return _validate_wgsl(program, out)
     return []  # the NumPy module is checked by running it (crossval)
+
+
+def validate_outputs(items: Sequence[tuple[Program, Output]], *, workers: int | None = None) -> list[list[Diagnostic]]:
+    """`validate_output` for many (program, output) pairs: `result[i]` is item i's diagnostics.
+
+    The GLSL outputs go through `glslang.validate_glsl_batch` (glsl330 and gles300 compiled
+    many to a glslangValidator process; glsl450 one process each, with spirv-val, on `workers`
+    threads); WGSL through naga in this thread, meanwhile.
+    """
+    from shaderkit.validate.glslang import GlslJob, ToolNotFoundError, validate_glsl_batch
+
+    results: list[list[Diagnostic]] = [[] for _ in items]
+    glsl = [i for i, (_, o) in enumerate(items) if o.target in GLSL_TARGETS]
+    jobs = []
+    for i in glsl:
+        program, out = items[i]
+        entry = program.entry(out.entry or "")
+        jobs.append(GlslJob(out.emitted, Stage(out.stage), out.target, entry.span))
+    wgsl = [i for i, (_, o) in enumerate(items) if o.target == "wgsl"]
+    if not jobs:
+        for i in wgsl:
+            results[i] = _validate_wgsl(*items[i])
+        return results
+    from concurrent.futures import ThreadPoolExecutor
+
+    with ThreadPoolExecutor(max_workers=1) as pool:
+        # glslang runs in its own processes: naga (in-process) overlaps it
+        future = pool.submit(validate_glsl_batch, jobs, workers=workers)
+        for i in wgsl:
+            results[i] = _validate_wgsl(*items[i])
+        try:
+            found = future.result()
+        except ToolNotFoundError as e:
+            for i in glsl:
+                program, out = items[i]
+                results[i] = [_unavailable(program, f"cannot validate {out.filename}: {e}")]
+            return results
+    for i, ds in zip(glsl, found, strict=True):
+        results[i] = ds
+    return results
+
+
+def _validate_wgsl(program: Program, out: Output) -> list[Diagnostic]:
+    from shaderkit.validate.naga import NagaUnavailable, validate_wgsl
+
+    try:
+        return validate_wgsl(out.emitted)
+    except NagaUnavailable as e:
+        return [_unavailable(program, f"cannot validate {out.filename}: no WebGPU adapter for naga ({e})")]
 
 
 def _unavailable(program: Program, message: str) -> Diagnostic:

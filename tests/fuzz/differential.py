@@ -8,7 +8,7 @@ the fuzzer's own):
 1. compile: `load_source` then `Effect.outputs(t)` for every target. A generated program is
    well typed by construction, so a `ShaderkitError` here is a finding too ("rejected"): the
    compiler refused a valid program (or the generator wrote an invalid one: read the message).
-2. validate: `validate_output` for every output: glslangValidator for glsl330/gles300,
+2. validate: `validate_outputs` on every output: glslangValidator for glsl330/gles300,
    glslangValidator + spirv-val for glsl450, naga (through wgpu) for WGSL. Any error is a
    finding. Warnings are ignored.
 3. run and compare: the inputs `shaderkit.crossval.make_case` makes (seeded, deterministic),
@@ -192,26 +192,28 @@ def compile_all(text: str, options: dict[str, object] | None = None, path: str =
     return effect, findings
 
 
-def validate_all(effect: Effect) -> list[Finding]:
-    """Every text output through its validator; an error (not a warning) is a finding."""
+def validate_all(effect: Effect | list[Effect]) -> list[Finding]:
+    """Every text output (of one effect, or of several: variants, programs) through its
+    validator, batched (`validate_outputs`: many GLSL shaders per glslangValidator process);
+    an error (not a warning) is a finding."""
     from shaderkit.emit import TEXT_TARGETS
-    from shaderkit.validate.run import validate_output
+    from shaderkit.validate.run import validate_outputs
 
+    effects = effect if isinstance(effect, list) else [effect]
+    items = [(e.program, out) for e in effects for target in TEXT_TARGETS for out in e.outputs(target)]
+    try:
+        verdicts = validate_outputs(items)
+    except Exception as exc:
+        return [_crash("validate", "batch", exc)]
     findings = []
-    for target in TEXT_TARGETS:
-        for out in effect.outputs(target):
-            try:
-                diags = validate_output(effect.program, out)
-            except Exception as exc:
-                findings.append(_crash("validate", target, exc))
-                continue
-            errors = [d for d in diags if d.severity == "error"]
-            if any(d.code == "E902" for d in errors):  # the validator itself is missing
-                raise RuntimeError(errors[0].message)
-            if errors:
-                detail = "\n".join(f"{out.filename}: {d.code} {d.message}" + "".join(f"\n  note: {n}" for n in d.notes)
-                                   for d in errors)
-                findings.append(Finding("validate", target, "invalid", detail))
+    for (_, out), diags in zip(items, verdicts, strict=True):
+        errors = [d for d in diags if d.severity == "error"]
+        if any(d.code == "E902" for d in errors):  # the validator itself is missing
+            raise RuntimeError(errors[0].message)
+        if errors:
+            detail = "\n".join(f"{out.filename}: {d.code} {d.message}" + "".join(f"\n  note: {n}" for n in d.notes)
+                               for d in errors)
+            findings.append(Finding("validate", out.target, "invalid", detail))
     return findings
 
 

@@ -52,15 +52,9 @@ EPS = 2.0**-23
 # an xfail(strict=True) test in tests/regressions/ (the file is named in the comment). When the
 # lead fixes the bug, the regression test XPASSes (strict: the suite fails), and its entry here
 # is deleted in the same commit, so the fuzzer covers the feature again.
-KNOWN_BUGS: frozenset[str] = frozenset({
-    "uint_uniform",  # tests/regressions/test_regress_uint_uniform_default.py
-    "loop_return",  # tests/regressions/test_regress_numpy_return_in_divergent_loop.py
-    "packed",  # tests/regressions/test_regress_glsl_reserved_packed.py
-    "soft_keywords",  # tests/regressions/test_regress_soft_keywords_as_names.py
-    "texel_fetch_swizzle",  # tests/regressions/test_regress_numpy_texel_fetch_swizzle.py
-})
+KNOWN_BUGS: frozenset[str] = frozenset()
 # The names each of those features means (a feature not listed here is not a name).
-AVOIDED_NAMES = {"packed": {"packed"}, "soft_keywords": {"case", "match"}}
+AVOIDED_NAMES: dict[str, set[str]] = {}
 
 TRANSCENDENTAL = frozenset("sin cos tan asin acos atan atan2 exp exp2 log log2 pow inversesqrt".split())
 
@@ -77,7 +71,7 @@ HOSTILE_NAMES = (
     "external", "interface", "packed", "noperspective", "invariant", "precise", "coherent", "restrict",
     "readonly", "writeonly", "resource", "superp", "lowp", "mediump", "v_uv", "fs_body", "vs_body", "p_",
     "np", "math", "numpy", "lanes", "mask", "_grid", "_n", "self", "cls", "lambda_", "None_", "True_", "match", "type",
-    "print", "exec",
+    "print", "exec", "row_major", "sizeof", "cast", "using", "inout", "noncoherent",
 )
 
 
@@ -431,9 +425,6 @@ class Writer:
         """`v.xz`, `v.bgr`, `v.x`: n components of vector `v` (repeats allowed when reading)."""
         letters = RGBA if self.rare(3) else SWIZZLE
         comps = "".join(letters[self.num(0, v.ty.n - 1)] for _ in range(n))
-        if n > 1 and v.text.startswith("texel_fetch(") and "texel_fetch_swizzle" in self.avoid:
-            parts = ", ".join(f"{v.text}.{c}" for c in comps)  # one channel at a time: a known NumPy bug
-            return replace(v, text=f"{v.ty.of(n).name}({parts})", ty=v.ty.of(n))
         return replace(v, text=f"{self.atom(v)}.{comps}", ty=v.ty.of(n), const=v.const)
 
     def column(self, m: Val, i: Val) -> Val:
@@ -510,6 +501,9 @@ class Writer:
             (2, not exact, lambda: self.f_mix(scope, ty, depth)),
             (3, not exact and n > 1, lambda: self.f_geometric(scope, ty, depth)),
             (2, not exact and scope.texture is not None and self.allow_textures,
+             lambda: self.f_texture(scope, ty, depth)),
+            # where implicit-LOD `sample` is allowed (top of a fragment entry) it is rare: more often
+            (4, not exact and fragment and scope.texture is not None and self.allow_textures,
              lambda: self.f_texture(scope, ty, depth)),
         ]
         choices = [make for weight, applies, make in table if applies for _ in range(weight)]
@@ -1492,8 +1486,6 @@ class Writer:
 
     def s_early_return(self, scope: Scope, lines: list[str], indent: str) -> None:
         c = self.cond(scope)
-        if c.const and scope.loop_depth and "loop_return" in self.avoid:
-            return  # `if True: return` in a loop folds to a bare return: a known NumPy bug
         lines.append(f"{indent}if {c.text}:")
         lines.append(f"{indent}    return {self.return_value(scope)}")
         scope.uniform_cf = False
@@ -1647,8 +1639,6 @@ class Writer:
         for k in range(self.num(1, 5)):
             types = [FLOAT, VEC3, VEC2, VEC4, INT, Ty("mat", 3), BOOL, UINT, Ty("int", 3), Ty("mat", 2), Ty("mat", 4),
                      Ty("uint", 2), Ty("int", 2)]
-            if "uint_uniform" in self.avoid:
-                types = [t for t in types if t.kind != "uint"]
             ty = self.pick(types)
             v = self.literal(ty)
             name = f"u{k}"

@@ -266,7 +266,9 @@ class _Tree:
         if not subs:
             return None
         s = self.pick(subs)
-        s.slice = _parse(self.pick(["0", "3", "4", "-1", "100", "1.0", "i", "2147483648", "0:2", "x.x"]))
+        # a subscript's text, parsed as one (`0:2` is a slice, not an expression)
+        text = self.pick(["0", "3", "4", "-1", "100", "1.0", "i", "2147483648", "0:2", "x.x"])
+        s.slice = ast.parse(f"_[{text}]", mode="eval").body.slice  # type: ignore[attr-defined]
         return "index"
 
     def annotation(self) -> str | None:

@@ -10,6 +10,9 @@ must rename every word the GLSL specs reserve, not only those glslang enforces. 
 reserved and special names in tests/fuzz/generator.py HOSTILE_NAMES, tried as locals,
 parameters and helpers, compile and run on every target.)
 What must hold: the effect runs on the GL driver and gives the NumPy result.
+Fixed: `packed` and `row_major` (Mesa tokens in GLSL >= 1.40 / ESSL 3.00) and the other words
+the GLSL 3.30 / 4.50 / ESSL 3.00 specs and Mesa's lexer reserve are in targets/glsl.toml's
+`[reserved] keywords`, so the backend renames them (`packed_`).
 """
 
 import pytest
@@ -35,10 +38,20 @@ class V(Varyings):
 def fs(v: V) -> vec4:
     return vec4(packed(v.uv.x))
 ''',
+    "row_major parameter": '''def h(row_major: float) -> float:
+    return row_major * 2.0
+
+class V(Varyings):
+    position: vec4 = builtin.position
+    uv: vec2
+
+@fragment
+def fs(v: V) -> vec4:
+    return vec4(h(v.uv.x))
+''',
 }
 
 
-@pytest.mark.xfail(strict=True, reason="GLSL backend doesn't rename the reserved word `packed`")
 @pytest.mark.parametrize("where", sorted(SOURCES))
 def test_a_name_glsl_reserves_is_renamed(where: str) -> None:
     from fuzz.differential import Runtimes, check_source

@@ -9,7 +9,9 @@ is "E001 syntax error: unexpected `case`" after any other statement, and `match 
 everywhere. Whether a line parses must not depend on what precedes it.
 What must hold: both names compile wherever a name can stand (if the lead prefers to reserve
 them, then one diagnostic naming the reserved word, in every position; update this test).
-When fixed: delete "soft_keywords" from `KNOWN_BUGS` in tests/fuzz/generator.py.
+Fixed: `match` and `case` are NAMEs to the lexer; the postlexer retypes them as the grammar's
+MATCH / CASE only where they begin a match statement or a case clause (a `match` statement
+still gets E002 "use if/elif").
 """
 
 import ast
@@ -38,7 +40,6 @@ def test_python_accepts_the_soft_keywords_as_names(name: str, where: str) -> Non
     ast.parse(HEAD + BODIES[where].format(n=name))
 
 
-@pytest.mark.xfail(strict=True, reason="the grammar's match_stmt makes `case`/`match` hard keywords")
 @pytest.mark.parametrize("name, where", [("case", "second statement"), ("case", "in a block"),
                                          ("match", "first statement"), ("match", "second statement")])
 def test_soft_keywords_are_names_in_every_position(name: str, where: str) -> None:
