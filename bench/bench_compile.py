@@ -2,12 +2,22 @@
 
 Run: python bench/bench_compile.py [--runs N]
 Targets (issue 2): warm compile < 15 ms median; cold process < 400 ms wall.
+"Warm" is a warm process compiling the text: parse included (the first row). The row with the
+parsed module cached by content, and parsing alone, are shown for where the time goes.
+Cold: `shaderkit compile` in a fresh process, with Python's bytecode cache in use as in any
+installed package (the bench points PYTHONPYCACHEPREFIX at a temporary folder, so it works
+where PYTHONDONTWRITEBYTECODE is set and writes nothing into the checkout), and also without
+bytecode (every module compiled from source, what PYTHONDONTWRITEBYTECODE=1 does to a checkout).
 Baselines measured in the same run: parsing alone (warm), and `python -c pass` (cold start).
+Each cold row gives the wall time and the process's CPU time (user + sys, steadier than wall
+on a loaded machine).
 """
 
 from __future__ import annotations
 
 import argparse
+import os
+import resource
 import statistics
 import subprocess
 import sys
@@ -27,6 +37,19 @@ def median_ms(fn, runs: int) -> float:
         fn()
         times.append((time.perf_counter() - t) * 1000)
     return statistics.median(times)
+
+
+def median_child_ms(cmd: list[str], runs: int, env: dict[str, str]) -> tuple[float, float]:
+    """Median wall and median CPU (user + sys of the child) of running `cmd`, in ms."""
+    walls, cpus = [], []
+    for _ in range(runs):
+        before = resource.getrusage(resource.RUSAGE_CHILDREN)
+        t = time.perf_counter()
+        subprocess.run(cmd, check=True, capture_output=True, env=env)
+        walls.append((time.perf_counter() - t) * 1000)
+        after = resource.getrusage(resource.RUSAGE_CHILDREN)
+        cpus.append((after.ru_utime - before.ru_utime + after.ru_stime - before.ru_stime) * 1000)
+    return statistics.median(walls), statistics.median(cpus)
 
 
 def main() -> None:
@@ -61,21 +84,25 @@ def main() -> None:
     parse = median_ms(parse_only, args.runs)
 
     exe = Path(sys.executable).parent / "shaderkit"
-    with tempfile.TemporaryDirectory() as out:
+    with tempfile.TemporaryDirectory() as out, tempfile.TemporaryDirectory() as pyc:
         cmd = [str(exe), "compile", str(EFFECT), "--target", "all", "-o", out]
-        subprocess.run(cmd, check=True, capture_output=True)  # the grammar cache is on disk after this
-        cold = median_ms(lambda: subprocess.run(cmd, check=True, capture_output=True), args.cold_runs)
-        py = median_ms(lambda: subprocess.run([sys.executable, "-c", "pass"], check=True), args.cold_runs)
+        env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"} | {"PYTHONPYCACHEPREFIX": pyc}
+        no_pyc = os.environ | {"PYTHONDONTWRITEBYTECODE": "1"}
+        subprocess.run(cmd, check=True, capture_output=True, env=env)  # grammar and bytecode caches now on disk
+        cold, cold_cpu = median_child_ms(cmd, args.cold_runs, env)
+        src, src_cpu = median_child_ms(cmd, args.cold_runs, no_pyc)
+        py, py_cpu = median_child_ms([sys.executable, "-c", "pass"], args.cold_runs, env)
 
     print(f"effect: {EFFECT.name} ({lines} lines), targets: {', '.join(TARGETS)}; medians of {args.runs} runs")
-    print(f"{'measure':<46} {'median':>10} {'target':>10}")
-    print(f"{'warm compile, 4 targets (parse cached)':<46} {warm:>8.1f}ms {'< 15 ms':>10}")
-    print(f"{'warm compile, 4 targets, parse included':<46} {uncached:>8.1f}ms")
-    print(f"{'  baseline: parse alone':<46} {parse:>8.1f}ms")
-    print(f"{'cold `shaderkit compile --target all`':<46} {cold:>8.1f}ms {'< 400 ms':>10}")
-    print(f"{'  baseline: `python -c pass`':<46} {py:>8.1f}ms")
-    print(f"ratios: compile/parse {uncached / parse:.2f}x, cold/python-startup {cold / py:.2f}x")
-
+    print(f"{'measure':<50} {'median':>10} {'cpu':>9} {'target':>10}")
+    print(f"{'warm compile, 4 targets, parse included':<50} {uncached:>8.1f}ms {'':>9} {'< 15 ms':>10}")
+    print(f"{'  warm compile, 4 targets, parsed module cached':<50} {warm:>8.1f}ms")
+    print(f"{'  baseline: parse alone':<50} {parse:>8.1f}ms")
+    print(f"{'cold `shaderkit compile --target all`':<50} {cold:>8.1f}ms {cold_cpu:>7.1f}ms {'< 400 ms':>10}")
+    print(f"{'  the same without bytecode caching':<50} {src:>8.1f}ms {src_cpu:>7.1f}ms")
+    print(f"{'  baseline: `python -c pass`':<50} {py:>8.1f}ms {py_cpu:>7.1f}ms")
+    print(f"ratios: compile/parse {uncached / parse:.2f}x, "
+          f"cold/python-startup {cold / py:.2f}x (cpu {cold_cpu / py_cpu:.2f}x)")
 
 if __name__ == "__main__":
     main()

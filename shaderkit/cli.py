@@ -6,16 +6,12 @@ import argparse
 import json
 import os
 import sys
-import tempfile
 import time
 from collections.abc import Callable
 from pathlib import Path
 
 from shaderkit import __version__
-from shaderkit.crossval_command import register as register_crossval
 from shaderkit.diagnostics import Diagnostic, ShaderkitError, Span, render
-from shaderkit.render.command import register as register_render
-from shaderkit.variants.command import register as register_variants
 
 EXAMPLES = """\
 examples:
@@ -59,7 +55,7 @@ def write_atomically(files: dict[Path, str]) -> None:
     for path in files:
         path.parent.mkdir(parents=True, exist_ok=True)
     for path, text in files.items():
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+        fd, tmp = _temporary_next_to(path)
         try:
             with os.fdopen(fd, "w", encoding="utf-8") as f:
                 f.write(text)
@@ -68,6 +64,19 @@ def write_atomically(files: dict[Path, str]) -> None:
             if os.path.exists(tmp):
                 os.unlink(tmp)
             raise
+
+
+def _temporary_next_to(path: Path) -> tuple[int, str]:
+    """A new file `.<name>.<pid>.<n>.tmp` beside `path`, created exclusively with mode 0600, as
+    `tempfile.mkstemp` would (without importing tempfile, shutil, bz2, lzma and random)."""
+    flags = os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_CLOEXEC", 0)
+    for n in range(10_000):
+        tmp = str(path.parent / f".{path.name}.{os.getpid()}.{n}.tmp")
+        try:
+            return os.open(tmp, flags, 0o600), tmp
+        except FileExistsError:
+            continue
+    raise FileExistsError(f"no free temporary name next to {path}")
 
 
 # ---- compile --------------------------------------------------------------------------------
@@ -118,11 +127,9 @@ def cmd_compile(args) -> int:
 
 
 def cmd_check(args) -> int:
-    from concurrent.futures import ThreadPoolExecutor
-
     from shaderkit.api import load
     from shaderkit.emit import parse_targets
-    from shaderkit.validate.run import validate_output
+    from shaderkit.validate.run import validate_outputs
 
     try:
         targets = parse_targets(args.target)
@@ -149,12 +156,8 @@ def cmd_check(args) -> int:
             for t in targets:
                 for o in effect.outputs(t):
                     jobs.append((effect, values, o))
-        # GLSL validation runs external processes: threads overlap them; naga runs in-process
-        with ThreadPoolExecutor(max_workers=max(1, os.cpu_count() or 1)) as pool:
-            futures = [pool.submit(validate_output, e.program, o) if o.target != "wgsl" else None
-                       for e, _, o in jobs]
-            found = [f.result() if f is not None else validate_output(e.program, o)
-                     for f, (e, _, o) in zip(futures, jobs, strict=True)]
+        # GLSL: many shaders per glslangValidator process, beside naga (in-process)
+        found = validate_outputs([(e.program, o) for e, _, o in jobs])
         for (effect, values, o), ds in zip(jobs, found, strict=True):
             errors = [d for d in ds if d.severity == "error"]
             diags.extend(errors)
@@ -183,7 +186,9 @@ def _same(a: object, b: object) -> bool:
 # ---- entry ----------------------------------------------------------------------------------
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(command: str | None = None) -> argparse.ArgumentParser:
+    """The whole command line; with `command` ("compile", "check"), only what that command needs
+    (the other subcommands' modules are not imported: a cold `shaderkit compile` stays fast)."""
     p = argparse.ArgumentParser(
         prog="shaderkit",
         description="Compile Python-syntax shader effects to GLSL, WGSL and NumPy; validate and cross-check them.",
@@ -213,21 +218,28 @@ def build_parser() -> argparse.ArgumentParser:
     common(k)
     k.add_argument("--target", "-t", default="all", help="comma-separated targets or `all` (default: all)")
     k.set_defaults(run=cmd_check)
-    for name, register in _EXTRA_COMMANDS:
-        register(sub, common, name)
+    if command not in _BUILT_IN:
+        for name, register in _extra_commands():
+            register(sub, common, name)
     return p
 
 
-# Commands that live in their own modules register here (crossval, variants, render).
-_EXTRA_COMMANDS: list[tuple[str, Callable]] = []
-_EXTRA_COMMANDS.append(("variants", register_variants))
-_EXTRA_COMMANDS.append(("crossval", register_crossval))
-_EXTRA_COMMANDS.append(("render", register_render))
+_BUILT_IN = ("compile", "check")
+
+
+def _extra_commands() -> list[tuple[str, Callable]]:
+    """Commands that live in their own modules (variants, crossval, render)."""
+    from shaderkit.crossval_command import register as register_crossval
+    from shaderkit.render.command import register as register_render
+    from shaderkit.variants.command import register as register_variants
+
+    return [("variants", register_variants), ("crossval", register_crossval), ("render", register_render)]
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = build_parser()
-    args = parser.parse_args(argv)
+    args_in = sys.argv[1:] if argv is None else argv
+    parser = build_parser(args_in[0] if args_in and args_in[0] in _BUILT_IN else None)
+    args = parser.parse_args(args_in)
     if not getattr(args, "command", None):
         parser.print_help()
         return 2

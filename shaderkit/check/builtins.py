@@ -8,8 +8,7 @@ component-wise arguments share one type (WGSL requires it; GLSL accepts it).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
+from shaderkit.dataclass_cache import dataclass
 from shaderkit.ir.types import (
     BOOL,
     FLOAT,

@@ -8,9 +8,7 @@ function body (`functions.py`), specialises helpers per texture argument, and as
 
 from __future__ import annotations
 
-import difflib
 import re
-from dataclasses import dataclass
 
 from shaderkit.check import fold as F
 from shaderkit.check.builtins import BUILTIN_CONSTANTS, BUILTINS
@@ -28,6 +26,7 @@ from shaderkit.check.symbols import (
     TextureSym,
     TypeSym,
 )
+from shaderkit.dataclass_cache import dataclass
 from shaderkit.diagnostics import DiagnosticSink, ShaderkitError, Span
 from shaderkit.frontend import ast
 from shaderkit.frontend.modules import ModuleInfo, ModuleSet
@@ -57,6 +56,8 @@ QUEUES = ("background", "geometry", "transparent", "overlay")
 
 
 def suggest(name: str, candidates) -> str | None:
+    import difflib
+
     close = difflib.get_close_matches(name, list(candidates), n=1, cutoff=0.6)
     return f"did you mean `{close[0]}`?" if close else None
 

@@ -8,8 +8,6 @@ checked once per *specialisation*: the textures and uniform blocks bound to its 
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-
 from shaderkit.check import fold as F
 from shaderkit.check.builtins import BUILTINS, TEXTURE_DEFAULTS, ResolveError, resolve
 from shaderkit.check.symbols import (
@@ -21,6 +19,7 @@ from shaderkit.check.symbols import (
     TextureSym,
     TypeSym,
 )
+from shaderkit.dataclass_cache import dataclass, field
 from shaderkit.diagnostics import Span
 from shaderkit.frontend import ast
 from shaderkit.frontend.modules import ModuleInfo

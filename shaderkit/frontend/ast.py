@@ -6,8 +6,7 @@ Constructs that Python has and the language refuses (lambda, try, comprehensions
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-
+from shaderkit.dataclass_cache import dataclass, field
 from shaderkit.diagnostics import Span
 
 # ---- expressions -------------------------------------------------------------------------------

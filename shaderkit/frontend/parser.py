@@ -1,26 +1,33 @@
-"""Text -> syntax tree (lark, LALR) -> typed AST with spans; syntax errors become diagnostics.
+"""Text -> typed AST with spans (lark, LALR, building the AST while it parses); syntax errors
+become diagnostics.
 
-The lark grammar analysis is cached on disk (it costs ~0.7 s to build, ~40 ms to load), and
-parsed modules are cached in memory by content, so recompiling an unchanged file is cheap.
+The parser is lark's LALR parser for grammar/shaderkit.lark, its analysis cached on disk.
+Parsed modules are cached in memory by content, so recompiling an unchanged file is cheap.
 """
 
 from __future__ import annotations
 
 import ast as pyast
-import hashlib
 import os
+import threading
 from collections.abc import Iterator
 from functools import cache
 from pathlib import Path
 
-from lark import Lark, Token, Transformer, Tree, v_args
-from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput, UnexpectedToken, VisitError
+from lark import Lark, Token
+from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput, UnexpectedToken
 from lark.indenter import DedentError, PythonIndenter
+from lark.parsers.lalr_analysis import Shift
 
 from shaderkit.diagnostics import Diagnostic, ShaderkitError, Span
 from shaderkit.frontend import ast
 
 GRAMMAR_PATH = Path(__file__).resolve().parent.parent.parent / "grammar" / "shaderkit.lark"
+# The parser's construction:
+# lexer="basic": no terminal overlaps another, so one scanner serves every parser state;
+# propagate_positions=False: spans come from tokens in the builder (3x faster parsing).
+OPTIONS = dict(parser="lalr", lexer="basic", start="file_input", maybe_placeholders=True,
+               propagate_positions=False)
 
 # Bounds that keep hostile input (deep nesting, huge files) inside a clear error, not a crash.
 MAX_SOURCE_BYTES = 1 << 20
@@ -29,13 +36,67 @@ MAX_CHAIN = 2000  # operands in one flat operator chain such as 1 + 1 + ... + 1
 
 
 class _Indenter(PythonIndenter):
-    """Python's indenter, plus a bound on bracket and indentation depth."""
+    """Python's indenter, plus a bound on bracket and indentation depth, and Python's soft
+    keywords: `match` and `case` are names except where they begin a match statement or a
+    case clause (the grammar's MATCH and CASE, which the lexer never makes itself)."""
 
     def process(self, stream: Iterator[Token]) -> Iterator[Token]:
-        for tok in super().process(stream):
-            if self.paren_level > MAX_NESTING or len(self.indent_level) > MAX_NESTING:
-                raise _TooDeep(tok)
-            yield tok
+        return _soft_keywords(super().process(stream), self)
+
+
+_LINE_STARTS = frozenset({"_NEWLINE", "_INDENT", "_DEDENT"})
+# After `match`/`case`, a token that begins a pattern or subject and can't continue an
+# expression: the line is a match statement or a case clause whatever follows.
+_STARTS_SUBJECT = frozenset({"NAME", "NUMBER", "STRING", "IMAG_NUMBER", "NONE", "TRUE", "FALSE", "NOT",
+                             "LAMBDA", "AWAIT", "UNARY_OP", "ELLIPSIS", "LBRACE"})
+# ... and tokens that begin a subject but could also continue `match` / `case` as a name
+# (`match (x):` vs `match(x)`, `case -1:` vs `case - 1`): a statement only with a `:` outside brackets.
+_AMBIGUOUS = frozenset({"LPAR", "LSQB", "ADD_OP", "STAR"})
+_OPEN = frozenset({"LPAR", "LSQB", "LBRACE"})
+_CLOSE = frozenset({"RPAR", "RSQB", "RBRACE"})
+
+
+def _soft_keywords(stream: Iterator[Token], ind: _Indenter) -> Iterator[Token]:
+    """The indenter's tokens, with the depth bound checked after each, and `match` / `case`
+    retyped where they are keywords (decided on the whole logical line)."""
+    at_start = True
+    levels = ind.indent_level
+    for tok in stream:
+        if ind.paren_level > MAX_NESTING or len(levels) > MAX_NESTING:
+            raise _TooDeep(tok)
+        if at_start and tok.type == "NAME" and (tok == "match" or tok == "case"):
+            line = [tok]
+            for t in stream:
+                if ind.paren_level > MAX_NESTING or len(levels) > MAX_NESTING:
+                    raise _TooDeep(t)
+                line.append(t)
+                if t.type == "_NEWLINE":
+                    break
+            if _is_keyword(line):
+                line[0] = Token.new_borrow_pos(str(tok).upper(), str(tok), tok)
+            yield from line
+            at_start = True
+            continue
+        yield tok
+        at_start = tok.type in _LINE_STARTS
+
+
+def _is_keyword(line: list[Token]) -> bool:
+    nxt = line[1].type if len(line) > 1 else "_NEWLINE"
+    if nxt in _STARTS_SUBJECT:
+        return True
+    if nxt not in _AMBIGUOUS:
+        return False
+    depth = 0
+    for i, t in enumerate(line[1:], 1):
+        if t.type in _OPEN:
+            depth += 1
+        elif t.type in _CLOSE:
+            depth -= 1
+        elif t.type == "COLON" and depth == 0:
+            # `match` heads a block: its `:` ends the line (`match[0]: float = x` is a name)
+            return line[0] == "case" or i + 1 == len(line) or line[i + 1].type == "_NEWLINE"
+    return False
 
 
 class _TooDeep(Exception):
@@ -44,9 +105,11 @@ class _TooDeep(Exception):
 
 
 def _cache_path() -> str | bool:
+    import hashlib
+
     base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
     digest = hashlib.sha256(GRAMMAR_PATH.read_bytes()).hexdigest()[:16]
-    path = os.path.join(base, "shaderkit", f"grammar-{digest}-v2.lark-cache")
+    path = os.path.join(base, "shaderkit", f"grammar-{digest}-v3.lark-cache")
     try:
         os.makedirs(os.path.dirname(path), exist_ok=True)
         return path
@@ -54,19 +117,54 @@ def _cache_path() -> str | bool:
         return False
 
 
+# One parser, whose callbacks are one `_Builder`: `parse_module` sets the builder's path and
+# holds the lock while it parses (lark's LALR parser calls the builder during the parse).
+_LOCK = threading.Lock()
+
+
 @cache
 def _parser() -> Lark:
-    kwargs = dict(
-        parser="lalr",
-        postlex=_Indenter(),
-        start="file_input",
-        propagate_positions=False,  # spans come from tokens in the builder: 3x faster parsing
-        maybe_placeholders=True,
-    )
+    runtime = dict(postlex=_Indenter(), transformer=_Builder("<effect>"))
     try:
-        return Lark.open(str(GRAMMAR_PATH), cache=_cache_path(), **kwargs)
+        parser = Lark.open(str(GRAMMAR_PATH), cache=_cache_path(), **OPTIONS, **runtime)
     except OSError:  # an unwritable cache must not stop a compile
-        return Lark.open(str(GRAMMAR_PATH), **kwargs)
+        parser = Lark.open(str(GRAMMAR_PATH), **OPTIONS, **runtime)
+    _fast_reductions(parser)
+    return parser
+
+
+class _Reduction:
+    """What lark's LALR loop reads of a rule when it reduces (its length, its origin's name),
+    hashed by identity: lark's `Rule` hashes and compares in Python, and the table loaded from
+    the cache holds copies of the rules its callbacks are keyed by, so every reduction cost a
+    Python `__hash__` and a deep `__eq__` (a third of the parse)."""
+
+    __slots__ = ("expansion", "origin")
+
+    def __init__(self, rule):
+        self.expansion = rule.expansion
+        self.origin = rule.origin
+
+
+def _fast_reductions(lark: Lark) -> None:
+    try:
+        inner = lark.parser.parser.parser  # lark's LALR `_Parser`: its table and its callbacks
+        callbacks, states = inner.callbacks, inner.parse_table.states
+    except AttributeError:  # another lark version's internals: keep its own (slower) reductions
+        return
+    shift = Shift
+    light: dict[int, _Reduction] = {}
+    fast_callbacks = {k: v for k, v in callbacks.items() if isinstance(k, str)}
+    for actions in states.values():
+        for term, (action, arg) in actions.items():
+            if action is shift:
+                continue
+            r = light.get(id(arg))
+            if r is None:
+                r = light[id(arg)] = _Reduction(arg)
+                fast_callbacks[r] = callbacks[arg]
+            actions[term] = (action, r)
+    inner.callbacks = fast_callbacks
 
 
 def _tok_span(path: str, t: Token) -> Span:
@@ -110,243 +208,221 @@ _UNSUPPORTED_EXPR = {
 _PARTS_OF_UNSUPPORTED = {"lambda_params", "dict_items", "comp_for", "except_clause", "with_item", "case_clause"}
 
 
-class _Builder(Transformer):
-    """Turns lark's tree into `ast` nodes; every method gets (meta, children)."""
+# Python's binary operators from `|` up: one flat chain in the grammar, ordered here.
+_PRECEDENCE = {"|": 1, "^": 2, "&": 3, "<<": 4, ">>": 4, "+": 5, "-": 5,
+               "*": 6, "/": 6, "//": 6, "%": 6, "@": 6}
+
+
+def _lo(c):
+    """The first positioned thing in `c` (a token, a span, a node with a span, or a list)."""
+    if isinstance(c, Token):
+        return c if c.line is not None else None
+    if isinstance(c, Span):
+        return c
+    span = getattr(c, "span", None)
+    if isinstance(span, Span):
+        return span
+    if isinstance(c, (list, tuple)):
+        for x in c:
+            r = _lo(x)
+            if r is not None:
+                return r
+    return None
+
+
+def _hi(c):
+    """The last positioned thing in `c`."""
+    if isinstance(c, Token):
+        return c if c.line is not None else None
+    if isinstance(c, Span):
+        return c
+    span = getattr(c, "span", None)
+    if isinstance(span, Span):
+        return span
+    if isinstance(c, (list, tuple)):
+        for x in reversed(c):
+            r = _hi(x)
+            if r is not None:
+                return r
+    return None
+
+
+class _Builder:
+    """Turns the parser's reductions into `ast` nodes: lark calls one method per rule, with the
+    rule's children, while it parses (no syntax tree is built first)."""
 
     def __init__(self, path: str):
-        super().__init__(visit_tokens=False)
         self.path = path
 
-    def _span(self, meta, children=()) -> Span:
+    def _span(self, children) -> Span:
         """From the first positioned child to the last: tokens carry positions, AST nodes spans.
 
         (lark's propagate_positions would do this for every rule, inlined ones included, and
         triples the parse time; rules whose span starts with a keyword keep it with `!`.)"""
-        first = last = None
+        first = None
         for c in children:
-            lo, hi = self._bounds(c)
-            if lo is not None:
-                first = first or lo
-                last = hi
+            first = _lo(c)
+            if first is not None:
+                break
         if first is None:
             return Span(self.path, 1, 1, 1, 1)
-        return first.to(last)
-
-    def _bounds(self, c) -> tuple[Span | None, Span | None]:
-        if isinstance(c, Token):
-            if c.line is None:
-                return None, None
-            s = _tok_span(self.path, c)
-            return s, s
-        if isinstance(c, Span):
-            return c, c
-        span = getattr(c, "span", None)
-        if isinstance(span, Span):
-            return span, span
-        if isinstance(c, (list, tuple)):
-            lo = hi = None
-            for x in c:
-                a, b = self._bounds(x)
-                if a is not None:
-                    lo = lo or a
-                    hi = b
-            return lo, hi
-        return None, None
-
-    def __default__(self, data, children, meta):
-        span = self._span(meta, children)
-        if data in _UNSUPPORTED_STMT_HINTS:
-            what, hint = _UNSUPPORTED_STMT_HINTS[data]
-            return ast.UnsupportedStmt(what, span, hint)
-        if data in _UNSUPPORTED_EXPR:
-            what, hint = _UNSUPPORTED_EXPR[data]
-            return ast.Unsupported(what, span, hint)
-        if data in _PARTS_OF_UNSUPPORTED:
-            return list(children)  # only the enclosing construct's span needs them
-        raise AssertionError(f"grammar rule without a builder: {data}")
+        for c in reversed(children):
+            last = _hi(c)
+            if last is not None:
+                break
+        if isinstance(first, Token):
+            line, col = first.line, first.column
+        else:
+            line, col = first.line, first.col
+        if isinstance(last, Token):
+            end_line = last.end_line if last.end_line is not None else last.line
+            end_col = last.end_column if last.end_column is not None else last.column + len(last)
+        else:
+            end_line, end_col = last.end_line, last.end_col
+        return Span(self.path, line, col, end_line, end_col)
 
     # ---- module and statements ----
-    @v_args(meta=True)
-    def file_input(self, meta, children):
+    def file_input(self, children):
         return [s for c in children for s in (c if isinstance(c, list) else [c])]
 
-    @v_args(meta=True)
-    def simple_stmt(self, meta, children):
+    def simple_stmt(self, children):
         return [c for c in children if c is not None]
 
-    @v_args(meta=True)
-    def suite(self, meta, children):
+    def suite(self, children):
         return [s for c in children for s in (c if isinstance(c, list) else [c])]
 
-    @v_args(meta=True)
-    def bare_expr(self, meta, c):
-        return ast.ExprStmt(c[0], self._span(meta, c))
+    def bare_expr(self, c):
+        return ast.ExprStmt(c[0], self._span(c))
 
-    @v_args(meta=True)
-    def annassign(self, meta, c):
-        return ast.AnnAssign(c[0], c[1], c[2], self._span(meta, c))
+    def annassign(self, c):
+        return ast.AnnAssign(c[0], c[1], c[2], self._span(c))
 
-    @v_args(meta=True)
-    def augassign(self, meta, c):
-        return ast.AugAssign(c[0], str(c[1])[:-1], c[2], self._span(meta, c))
+    def augassign(self, c):
+        return ast.AugAssign(c[0], str(c[1])[:-1], c[2], self._span(c))
 
-    @v_args(meta=True)
-    def assign(self, meta, c):
-        return ast.Assign(list(c[:-1]), c[-1], self._span(meta, c))
+    def assign(self, c):
+        return ast.Assign(list(c[:-1]), c[-1], self._span(c))
 
-    @v_args(meta=True)
-    def pass_stmt(self, meta, c):
-        return ast.Pass(self._span(meta, c))
+    def pass_stmt(self, c):
+        return ast.Pass(self._span(c))
 
-    @v_args(meta=True)
-    def break_stmt(self, meta, c):
-        return ast.Break(self._span(meta, c))
+    def break_stmt(self, c):
+        return ast.Break(self._span(c))
 
-    @v_args(meta=True)
-    def continue_stmt(self, meta, c):
-        return ast.Continue(self._span(meta, c))
+    def continue_stmt(self, c):
+        return ast.Continue(self._span(c))
 
-    @v_args(meta=True)
-    def return_stmt(self, meta, c):
+    def return_stmt(self, c):
         value = c[1] if len(c) > 1 else None  # c[0] is the kept `return` keyword
-        return ast.Return(value, self._span(meta, c))
+        return ast.Return(value, self._span(c))
 
-    @v_args(meta=True)
-    def import_from(self, meta, c):
+    def import_from(self, c):
         level, module, module_span = c[0]
         targets = c[1]
         star = targets == "*"
-        return ast.ImportFrom(module, level, [] if star else targets, star, self._span(meta, c), module_span)
+        return ast.ImportFrom(module, level, [] if star else targets, star, self._span(c), module_span)
 
-    @v_args(meta=True)
-    def relative_module(self, meta, c):
+    def relative_module(self, c):
         level = sum(len(str(t)) for t in c if isinstance(t, Token))
         names = [x for x in c if isinstance(x, tuple)]
         module = names[0][0] if names else ""
-        return level, module, self._span(meta, c)
+        return level, module, self._span(c)
 
-    @v_args(meta=True)
-    def dotted_name(self, meta, c):
-        return ".".join(str(t) for t in c), self._span(meta, c)
+    def dotted_name(self, c):
+        return ".".join(str(t) for t in c), self._span(c)
 
-    @v_args(meta=True)
-    def import_star(self, meta, c):
+    def import_star(self, c):
         return "*"
 
-    @v_args(meta=True)
-    def import_targets(self, meta, c):
+    def import_targets(self, c):
         return c[0]
 
-    @v_args(meta=True)
-    def import_as_names(self, meta, c):
+    def import_as_names(self, c):
         return list(c)
 
-    @v_args(meta=True)
-    def import_as_name(self, meta, c):
-        return ast.ImportAlias(str(c[0]), str(c[1]) if c[1] is not None else None, self._span(meta, c))
+    def import_as_name(self, c):
+        return ast.ImportAlias(str(c[0]), str(c[1]) if c[1] is not None else None, self._span(c))
 
-    @v_args(meta=True)
-    def dotted_as_name(self, meta, c):
+    def dotted_as_name(self, c):
         return None
 
-    @v_args(meta=True)
-    def if_stmt(self, meta, c):
+    def if_stmt(self, c):
         test, body = c[0], c[1]
         elifs = [x for x in c[2:-1]]
         orelse = c[-1] or []
         for e_test, e_body, e_span in reversed(elifs):
             orelse = [ast.If(e_test, e_body, orelse, e_span)]
-        return ast.If(test, body, orelse, self._span(meta, c))
+        return ast.If(test, body, orelse, self._span(c))
 
-    @v_args(meta=True)
-    def elif_clause(self, meta, c):
-        return c[0], c[1], self._span(meta, c)
+    def elif_clause(self, c):
+        return c[0], c[1], self._span(c)
 
-    @v_args(meta=True)
-    def while_stmt(self, meta, c):
-        return ast.While(c[0], c[1], c[2] or [], self._span(meta, c))
+    def while_stmt(self, c):
+        return ast.While(c[0], c[1], c[2] or [], self._span(c))
 
-    @v_args(meta=True)
-    def for_stmt(self, meta, c):
-        return ast.For(c[0], c[1], c[2], c[3] or [], self._span(meta, c))
+    def for_stmt(self, c):
+        return ast.For(c[0], c[1], c[2], c[3] or [], self._span(c))
 
-    @v_args(meta=True)
-    def funcdef(self, meta, c):
+    def funcdef(self, c):
         name, params, returns, body = c
-        return ast.FunctionDef(
-            str(name), params or [], returns, body, [], self._span(meta, c), _tok_span(self.path, name)
-        )
+        return ast.FunctionDef(str(name), params or [], returns, body, [], self._span(c), _tok_span(self.path, name))
 
-    @v_args(meta=True)
-    def parameters(self, meta, c):
+    def parameters(self, c):
         return list(c)
 
-    @v_args(meta=True)
-    def param(self, meta, c):
-        return ast.Param(str(c[0]), c[1], c[2], self._span(meta, c))
+    def param(self, c):
+        return ast.Param(str(c[0]), c[1], c[2], self._span(c))
 
-    @v_args(meta=True)
-    def star_param(self, meta, c):
-        return ast.Param("*", None, None, self._span(meta, c))
+    def star_param(self, c):
+        return ast.Param("*", None, None, self._span(c))
 
-    @v_args(meta=True)
-    def classdef(self, meta, c):
+    def classdef(self, c):
         name, arguments, body = c
         args, kws = arguments if arguments is not None else ([], [])
-        return ast.ClassDef(str(name), args, kws, body, [], self._span(meta, c), _tok_span(self.path, name))
+        return ast.ClassDef(str(name), args, kws, body, [], self._span(c), _tok_span(self.path, name))
 
-    @v_args(meta=True)
-    def decorated(self, meta, c):
+    def decorated(self, c):
         target = c[-1]
         if isinstance(target, (ast.FunctionDef, ast.ClassDef)):
             target.decorators = list(c[:-1])
-            target.span = self._span(meta, c)
+            target.span = self._span(c)
         return target
 
-    @v_args(meta=True)
-    def decorator(self, meta, c):
+    def decorator(self, c):
         return c[0]
 
     # ---- expressions ----
-    @v_args(meta=True)
-    def tuple(self, meta, c):
-        return ast.Tuple(list(c), self._span(meta, c))
+    def tuple(self, c):
+        return ast.Tuple(list(c), self._span(c))
 
-    @v_args(meta=True)
-    def empty_tuple(self, meta, c):
-        return ast.Tuple([], self._span(meta, c))
+    def empty_tuple(self, c):
+        return ast.Tuple([], self._span(c))
 
-    @v_args(meta=True)
-    def paren(self, meta, c):
+    def paren(self, c):
         inner = c[0]
         if isinstance(inner, ast.Tuple):
-            inner.span = self._span(meta, c)
+            inner.span = self._span(c)
         return inner
 
-    @v_args(meta=True)
-    def ternary(self, meta, c):
-        return ast.IfExp(c[1], c[0], c[2], self._span(meta, c))
+    def ternary(self, c):
+        return ast.IfExp(c[1], c[0], c[2], self._span(c))
 
-    @v_args(meta=True)
-    def or_op(self, meta, c):
+    def or_op(self, c):
         if len(c) > MAX_CHAIN:
-            raise _ChainTooLong(self._span(meta, c))
-        return ast.BoolOp("or", list(c), self._span(meta, c))
+            raise _ChainTooLong(self._span(c))
+        return ast.BoolOp("or", list(c), self._span(c))
 
-    @v_args(meta=True)
-    def and_op(self, meta, c):
+    def and_op(self, c):
         if len(c) > MAX_CHAIN:
-            raise _ChainTooLong(self._span(meta, c))
-        return ast.BoolOp("and", list(c), self._span(meta, c))
+            raise _ChainTooLong(self._span(c))
+        return ast.BoolOp("and", list(c), self._span(c))
 
-    @v_args(meta=True)
-    def not_op(self, meta, c):
-        return ast.UnaryOp("not", c[-1], self._span(meta, c))
+    def not_op(self, c):
+        return ast.UnaryOp("not", c[-1], self._span(c))
 
-    @v_args(meta=True)
-    def comparison(self, meta, c):
+    def comparison(self, c):
         if len(c) > 2 * MAX_CHAIN:
-            raise _ChainTooLong(self._span(meta, c))
+            raise _ChainTooLong(self._span(c))
         left = c[0]
         ops: list[str] = []
         op_spans: list[Span] = []
@@ -355,68 +431,87 @@ class _Builder(Transformer):
             ops.append(" ".join(str(t) for t in toks))
             op_spans.append(_tok_span(self.path, toks[0]).to(_tok_span(self.path, toks[-1])))
             comps.append(operand)
-        return ast.Compare(left, ops, comps, self._span(meta, c), op_spans)
+        return ast.Compare(left, ops, comps, self._span(c), op_spans)
 
-    @v_args(meta=True)
-    def comp_op(self, meta, c):
+    def comp_op(self, c):
         return [t for t in c if isinstance(t, Token)]
 
-    @v_args(meta=True)
-    def binchain(self, meta, c):
-        if len(c) > 2 * MAX_CHAIN:
-            raise _ChainTooLong(self._span(meta, c))
-        left = c[0]
-        for op, right in zip(c[1::2], c[2::2], strict=True):
-            left = ast.BinOp(str(op), left, right, left.span.to(right.span), _tok_span(self.path, op))
-        return left
+    def binchain(self, c):
+        """`a op b op c ...` with every operator from `|` to `*`: Python's precedence, left to
+        right within a level. A run of one level longer than MAX_CHAIN operands is E005, as
+        when each level was its own rule (it is reported where that rule would have been)."""
+        prec = _PRECEDENCE
+        path = self.path
+        operands = [c[0]]
+        runs = [(0, 1)]  # per operand: (level of the run it is the top of, operands in it)
+        ops: list[Token] = []
 
-    @v_args(meta=True)
-    def unary(self, meta, c):
-        return ast.UnaryOp(str(c[0]), c[1], self._span(meta, c))
+        def reduce() -> None:
+            op = ops.pop()
+            right = operands.pop()
+            right_run = runs.pop()
+            left = operands.pop()
+            level_l, count_l = runs.pop()
+            level = prec[op]
+            if right_run[1] > MAX_CHAIN:  # the right operand's run is complete
+                raise _ChainTooLong(right.span)
+            operands.append(ast.BinOp(str(op), left, right, left.span.to(right.span), _tok_span(path, op)))
+            runs.append((level, count_l + 1 if level_l == level else 2))
 
-    @v_args(meta=True)
-    def power(self, meta, c):
+        for i in range(1, len(c), 2):
+            op = c[i]
+            level = prec[op]
+            while ops and prec[ops[-1]] >= level:
+                reduce()
+            level_l, count_l = runs[-1]
+            if level_l != level and count_l > MAX_CHAIN:  # the left operand's run is complete
+                raise _ChainTooLong(operands[-1].span)
+            ops.append(op)
+            operands.append(c[i + 1])
+            runs.append((0, 1))
+        while ops:
+            reduce()
+        if runs[-1][1] > MAX_CHAIN:
+            raise _ChainTooLong(operands[-1].span)
+        return operands[-1]
+
+    def unary(self, c):
+        return ast.UnaryOp(str(c[0]), c[1], self._span(c))
+
+    def power(self, c):
         base, _, exp = c
         op_span = Span(self.path, base.span.end_line, base.span.end_col, exp.span.line, exp.span.col)
-        return ast.BinOp("**", base, exp, self._span(meta, c), op_span)
+        return ast.BinOp("**", base, exp, self._span(c), op_span)
 
-    @v_args(meta=True)
-    def call(self, meta, c):
+    def call(self, c):
         func, arguments = c
         args, kws = arguments if arguments is not None else ([], [])
-        return ast.Call(func, args, kws, self._span(meta, c))
+        return ast.Call(func, args, kws, self._span(c))
 
-    @v_args(meta=True)
-    def arguments(self, meta, c):
+    def arguments(self, c):
         args = [a for a in c if not isinstance(a, ast.Keyword)]
         kws = [a for a in c if isinstance(a, ast.Keyword)]
         return args, kws
 
-    @v_args(meta=True)
-    def kwarg(self, meta, c):
-        return ast.Keyword(str(c[0]), c[1], self._span(meta, c))
+    def kwarg(self, c):
+        return ast.Keyword(str(c[0]), c[1], self._span(c))
 
-    @v_args(meta=True)
-    def getitem(self, meta, c):
-        span = self._span(meta, c)
+    def getitem(self, c):
+        span = self._span(c)
         if len(c) > 2:
             return ast.Unsupported("multi-dimensional index `a[i, j]`", span, "write `a[i][j]`")
         return ast.Subscript(c[0], c[1], span)
 
-    @v_args(meta=True)
-    def index(self, meta, c):
+    def index(self, c):
         return c[0]
 
-    @v_args(meta=True)
-    def getattr(self, meta, c):
-        return ast.Attribute(c[0], str(c[1]), self._span(meta, c), _tok_span(self.path, c[1]))
+    def getattr(self, c):
+        return ast.Attribute(c[0], str(c[1]), self._span(c), _tok_span(self.path, c[1]))
 
-    @v_args(meta=True)
-    def name(self, meta, c):
+    def name(self, c):
         return ast.Name(str(c[0]), _tok_span(self.path, c[0]))
 
-    @v_args(meta=True)
-    def number(self, meta, c):
+    def number(self, c):
         tok = c[0]
         text = str(tok).replace("_", "")
         span = _tok_span(self.path, tok)
@@ -430,34 +525,52 @@ class _Builder(Transformer):
         except ValueError:  # e.g. more digits than Python converts
             return ast.Unsupported("numeric literal this long", span)
 
-    @v_args(meta=True)
-    def string(self, meta, c):
+    def string(self, c):
         text = "".join(str(t) for t in c)
         try:
             value = "".join(str(pyast.literal_eval(str(t))) for t in c)
         except (ValueError, SyntaxError):
             value = text
-        return ast.Str(value, self._span(meta, c))
+        return ast.Str(value, self._span(c))
 
-    @v_args(meta=True)
-    def empty_list(self, meta, c):
-        return ast.List([], self._span(meta, c))
+    def empty_list(self, c):
+        return ast.List([], self._span(c))
 
-    @v_args(meta=True)
-    def list_expr(self, meta, c):
-        return ast.List([x for x in c if x is not None and not isinstance(x, Token)], self._span(meta, c))
+    def list_expr(self, c):
+        return ast.List([x for x in c if x is not None and not isinstance(x, Token)], self._span(c))
 
-    @v_args(meta=True)
-    def none(self, meta, c):
-        return ast.Const(None, self._span(meta, c))
+    def none(self, c):
+        return ast.Const(None, self._span(c))
 
-    @v_args(meta=True)
-    def true(self, meta, c):
-        return ast.Const(True, self._span(meta, c))
+    def true(self, c):
+        return ast.Const(True, self._span(c))
 
-    @v_args(meta=True)
-    def false(self, meta, c):
-        return ast.Const(False, self._span(meta, c))
+    def false(self, c):
+        return ast.Const(False, self._span(c))
+
+
+def _unsupported_stmt(what: str, hint: str | None):
+    def build(self, c):
+        return ast.UnsupportedStmt(what, self._span(c), hint)
+    return build
+
+
+def _unsupported_expr(what: str, hint: str | None):
+    def build(self, c):
+        return ast.Unsupported(what, self._span(c), hint)
+    return build
+
+
+def _part(self, c):
+    return list(c)  # only the enclosing construct's span needs them
+
+
+for _rule, (_what, _hint) in _UNSUPPORTED_STMT_HINTS.items():
+    setattr(_Builder, _rule, _unsupported_stmt(_what, _hint))
+for _rule, (_what, _hint) in _UNSUPPORTED_EXPR.items():
+    setattr(_Builder, _rule, _unsupported_expr(_what, _hint))
+for _rule in _PARTS_OF_UNSUPPORTED:
+    setattr(_Builder, _rule, _part)
 
 
 class _ChainTooLong(Exception):
@@ -472,11 +585,19 @@ def _describe_expected(expected: set[str]) -> str:
     if _EXPRESSION_STARTERS <= expected:
         return "an expression"
     names = {"_NEWLINE": "a new line", "_INDENT": "an indented block", "_DEDENT": "the end of the block",
-             "NAME": "a name", "NUMBER": "a number", "STRING": "a string", "$END": "the end of the file"}
+             "NAME": "a name", "NUMBER": "a number", "STRING": "a string", "$END": "the end of the file",
+             "CASE": "`case`", "MATCH": "`match`"}
+    hidden = {"UNARY_OP"}  # operator groups are not listed (`+`/`-` are ADD_OP, `//`/`%` MUL_OP)
+    if "MUL_OP" in expected:  # a binary operator may follow: `*`, `/` and `@` are in its group
+        hidden |= {"STAR", "SLASH", "AT"}
+    if "ELLIPSIS" in expected:  # the dots of a relative import, not the `...` literal
+        hidden |= {"DOT", "ELLIPSIS"}
     shown = set()
     for e in expected:
         if e in names:
             shown.add(names[e])
+            continue
+        if e in hidden:
             continue
         try:
             pattern = _parser().get_terminal(e).pattern
@@ -527,12 +648,14 @@ def _syntax_diag(path: str, err: UnexpectedInput, text: str) -> Diagnostic:
     return Diagnostic("E001", f"syntax error: {err}", Span(path, 1, 1, 1, 1))
 
 
+# keyed by (path, text): a str's hash is computed once and kept, and equality is checked in C
 _MODULE_CACHE: dict[tuple[str, str], ast.Module] = {}
+_CACHE_TEXT_CHARS = 1 << 18
 
 
 def parse_module(text: str, path: str) -> ast.Module:
     """Parse one effect file. Raises `ShaderkitError` (E001/E005) for syntax errors."""
-    key = (path, hashlib.sha256(text.encode("utf-8", "surrogatepass")).hexdigest())
+    key = (path, text)
     hit = _MODULE_CACHE.get(key)
     if hit is not None:
         return hit
@@ -547,8 +670,10 @@ def parse_module(text: str, path: str) -> ast.Module:
         raise ShaderkitError([Diagnostic("E001", "syntax error: NUL character in source", span)])
     src = text if text.endswith("\n") else text + "\n"
     try:
-        tree = _parser().parse(src)
-        body = _Builder(path).transform(tree)
+        lark = _parser()
+        with _LOCK:
+            lark.options.transformer.path = path
+            body = lark.parse(src)
     except UnexpectedInput as e:
         raise ShaderkitError([_syntax_diag(path, e, src)]) from None
     except _TooDeep as e:
@@ -561,20 +686,17 @@ def parse_module(text: str, path: str) -> ast.Module:
             [Diagnostic("E001", "syntax error: unindent does not match any outer indentation level",
                         Span(path, line, 1, line, 2))]
         ) from None
-    except VisitError as e:
-        if isinstance(e.orig_exc, _ChainTooLong):
-            raise ShaderkitError(
-                [Diagnostic("E005", f"operator chain longer than {MAX_CHAIN} operands", e.orig_exc.span)]
-            ) from None
-        if isinstance(e.orig_exc, RecursionError):  # e.g. 2 ** 2 ** ... nests without brackets
-            raise ShaderkitError([Diagnostic("E005", "program nested too deeply", Span(path, 1, 1, 1, 1))]) from None
-        raise
+    except _ChainTooLong as e:
+        raise ShaderkitError(
+            [Diagnostic("E005", f"operator chain longer than {MAX_CHAIN} operands", e.span)]
+        ) from None
     except RecursionError:
         raise ShaderkitError([Diagnostic("E005", "program nested too deeply", Span(path, 1, 1, 1, 1))]) from None
     module = ast.Module(path, body)
     if len(_MODULE_CACHE) > 256:
         _MODULE_CACHE.clear()
-    _MODULE_CACHE[key] = module
+    if len(text) <= _CACHE_TEXT_CHARS:
+        _MODULE_CACHE[key] = module
     return module
 
 
@@ -596,4 +718,4 @@ def _dedent_line(src: str, message: str) -> int:
     return 1
 
 
-__all__ = ["parse_module", "Tree"]
+__all__ = ["parse_module"]

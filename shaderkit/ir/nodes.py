@@ -12,9 +12,9 @@ A backend needs nothing but this module and `types.py`.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
 from enum import Enum
 
+from shaderkit.dataclass_cache import dataclass, field
 from shaderkit.diagnostics import NO_SPAN, Span
 from shaderkit.ir.types import StructType, Type
 

@@ -6,8 +6,9 @@ language's own; each backend spells them through its table in `targets/`.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from enum import Enum
+
+from shaderkit.dataclass_cache import dataclass
 
 
 class Kind(Enum):
