@@ -273,10 +273,11 @@ def default_executor(jobs: int | None) -> Executor:
 
 def validate_outputs(items: Sequence[tuple[Program, Output]]) -> list[list[Diagnostic]]:
     """Validate each output (with its variant's program); runs in a worker, so it stays a plain
-    importable function of picklable arguments."""
-    from shaderkit.validate.run import validate_output
+    importable function of picklable arguments. The GLSL outputs share glslangValidator
+    processes (one thread: the workers are the parallelism)."""
+    from shaderkit.validate import run
 
-    return [validate_output(program, o) for program, o in items]
+    return run.validate_outputs(items, workers=1)
 
 
 # ---- building ----------------------------------------------------------------------------------
