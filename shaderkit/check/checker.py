@@ -32,6 +32,7 @@ from shaderkit.frontend import ast
 from shaderkit.frontend.modules import ModuleInfo, ModuleSet
 from shaderkit.ir import layout
 from shaderkit.ir import nodes as ir
+from shaderkit.ir.scalars import f32
 from shaderkit.ir.types import (
     BOOL,
     BUILTIN_TYPES,
@@ -144,7 +145,7 @@ class Checker:
         if name in BUILTINS:
             return BuiltinFuncSym(name)
         if name in BUILTIN_CONSTANTS:
-            return ConstSym(ir.Literal(F._f32(BUILTIN_CONSTANTS[name]), FLOAT), Span("<builtin>", 0, 0, 0, 0))
+            return ConstSym(ir.Literal(f32(BUILTIN_CONSTANTS[name]), FLOAT), Span("<builtin>", 0, 0, 0, 0))
         if name in SPECIAL_NAMES:
             return SpecialSym(name)
         return None

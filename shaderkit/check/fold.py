@@ -22,7 +22,6 @@ class FoldError(Exception):
     """A constant expression has no value (division by zero, a domain error)."""
 
 
-_f32 = f32  # the name the checker uses
 
 
 def _kind(t: Type) -> Kind:

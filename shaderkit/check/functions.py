@@ -24,6 +24,7 @@ from shaderkit.diagnostics import Span
 from shaderkit.frontend import ast
 from shaderkit.frontend.modules import ModuleInfo
 from shaderkit.ir import nodes as ir
+from shaderkit.ir.scalars import f32
 from shaderkit.ir.types import (
     BOOL,
     FLOAT,
@@ -152,7 +153,7 @@ class ExprContext:
     def _adapt_literal(self, lit: ir.Literal, want: Type) -> ir.Expr | None:
         value = int(lit.value)
         if want == FLOAT:
-            return ir.Literal(F._f32(float(value)), FLOAT, lit.span)
+            return ir.Literal(f32(float(value)), FLOAT, lit.span)
         if want == UINT and 0 <= value <= UINT32_MAX:
             return ir.Literal(value, UINT, lit.span)
         return None
@@ -169,7 +170,7 @@ class ExprContext:
     # ---- leaves ----
     def x_Number(self, e: ast.Number) -> ir.Expr:
         if e.is_float:
-            f = F._f32(float(e.value))
+            f = f32(float(e.value))
             if f in (float("inf"), float("-inf")):
                 self.bail("E041", f"float literal `{_short(e.text)}` is out of range for a 32-bit float", e.span)
             return ir.Literal(f, FLOAT, e.span)
@@ -677,14 +678,10 @@ class ExprContext:
                     a = self._adapt_literal(a, want.scalar) or a
                 a = self._splat(a, want)
             coerced.append(self._coerce(a, want, span, f"argument {i + 1} of `{b.name}`"))
-        self.texture_use(coerced, b.name)
         return F.fold(ir.BuiltinCall(b.name, tuple(coerced), r.return_type, e.span))
 
     def fragment_only(self, name: str, span: Span) -> None:
         self.bail("E056", f"`{name}` is only available in fragment code", span)
-
-    def texture_use(self, args: list[ir.Expr], name: str) -> None:
-        pass
 
     def helper_call(self, sym: FuncSym, e: ast.Call) -> ir.Expr:
         self.bail("E051", f"`{sym.decl.name}(...)` can't be called in a constant expression", e.span)
@@ -887,27 +884,15 @@ class FunctionChecker(ExprContext):
             self.bail("E057", f"loop variable `{e.id}` is not visible outside its loop", e.span,
                       "copy it into another variable inside the loop")
         sym = self.c.lookup(self.mod, e.id)
-        if isinstance(sym, TextureSym):
-            self.use_texture(sym.name)
         if sym is None and self.quiet_unknown:
             raise _Bail
         return self.symbol_value(sym, e)
 
     pending_loop_vars: set[str] = set()
 
-    def use_texture(self, name: str) -> None:
-        if name not in self.spec.textures:
-            self.spec.textures.append(name)
-
     def use_struct(self, t: Type) -> None:
         if isinstance(t, StructType) and t not in self.spec.struct_types:
             self.spec.struct_types.append(t)
-
-    def member(self, base: ir.Expr, attr: str, span: Span, attr_span: Span) -> ir.Expr:
-        out = super().member(base, attr, span, attr_span)
-        if isinstance(base, ir.UniformRef) and base.block not in self.spec.uniforms:
-            self.spec.uniforms.append(base.block)
-        return out
 
     def fragment_only(self, name: str, span: Span) -> None:
         if self.stage is None:
@@ -917,11 +902,6 @@ class FunctionChecker(ExprContext):
         if self.stage is not ir.Stage.FRAGMENT:
             self.bail("E056", f"`{name}` is only available in fragment entry points, not in @{self.stage.value}",
                       span, "use `sample_lod(t, uv, 0.0)` outside fragment code" if name == "sample" else None)
-
-    def texture_use(self, args: list[ir.Expr], name: str) -> None:
-        for a in args:
-            if isinstance(a, ir.TextureRef):
-                self.use_texture(a.name)
 
     # ---- calls of helpers ----
     def helper_call(self, sym: FuncSym, e: ast.Call) -> ir.Expr:
@@ -967,8 +947,6 @@ class FunctionChecker(ExprContext):
                 if not isinstance(v, ir.UniformRef) or v.block != ptype.name:
                     self.bail("E040", f"argument `{pname}` must be the `{ptype.name}` uniform block", span)
                 bindings[pname] = v
-                if v.block not in self.spec.uniforms:
-                    self.spec.uniforms.append(v.block)
                 continue
             values.append(self._coerce(v, ptype, span, f"argument `{pname}`"))
         callee = specialise(self.c, sym, bindings, e.span)
