@@ -213,8 +213,8 @@ _PRECEDENCE = {"|": 1, "^": 2, "&": 3, "<<": 4, ">>": 4, "+": 5, "-": 5,
                "*": 6, "/": 6, "//": 6, "%": 6, "@": 6}
 
 
-def _lo(c):
-    """The first positioned thing in `c` (a token, a span, a node with a span, or a list)."""
+def _edge(c, last: bool = False):
+    """The first (or `last`) positioned thing in `c`: a token, a span, a node with a span, or a list."""
     if isinstance(c, Token):
         return c if c.line is not None else None
     if isinstance(c, Span):
@@ -223,25 +223,8 @@ def _lo(c):
     if isinstance(span, Span):
         return span
     if isinstance(c, (list, tuple)):
-        for x in c:
-            r = _lo(x)
-            if r is not None:
-                return r
-    return None
-
-
-def _hi(c):
-    """The last positioned thing in `c`."""
-    if isinstance(c, Token):
-        return c if c.line is not None else None
-    if isinstance(c, Span):
-        return c
-    span = getattr(c, "span", None)
-    if isinstance(span, Span):
-        return span
-    if isinstance(c, (list, tuple)):
-        for x in reversed(c):
-            r = _hi(x)
+        for x in reversed(c) if last else c:
+            r = _edge(x, last)
             if r is not None:
                 return r
     return None
@@ -261,13 +244,13 @@ class _Builder:
         triples the parse time; rules whose span starts with a keyword keep it with `!`.)"""
         first = None
         for c in children:
-            first = _lo(c)
+            first = _edge(c)
             if first is not None:
                 break
         if first is None:
             return Span(self.path, 1, 1, 1, 1)
         for c in reversed(children):
-            last = _hi(c)
+            last = _edge(c, last=True)
             if last is not None:
                 break
         if isinstance(first, Token):

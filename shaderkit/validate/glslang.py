@@ -160,6 +160,16 @@ def validate_glsl_batch(jobs: Sequence[GlslJob], *, workers: int | None = None) 
     return [r if r is not None else [] for r in results]
 
 
+def _write_jobs(folder: str, jobs: Sequence[GlslJob]) -> list[str]:
+    """Each job's text in `folder` as `NNNN.<stage>` (the extension gives glslang the stage)."""
+    names = []
+    for k, job in enumerate(jobs):
+        name = f"{k:04d}.{job.stage.extension}"
+        Path(folder, name).write_text(job.emitted.text, encoding="utf-8")
+        names.append(name)
+    return names
+
+
 def _compile_many(jobs: Sequence[GlslJob]) -> list[list[Diagnostic]] | None:
     """One glslangValidator process (no -l, no -V) for `jobs`; None when its output can't be
     attributed file by file (the caller then validates each job alone)."""
@@ -168,11 +178,7 @@ def _compile_many(jobs: Sequence[GlslJob]) -> list[list[Diagnostic]] | None:
         return [validate_glsl(j.emitted, j.stage, j.profile, entry_span=j.entry_span)]
     glslang, env = _tool("glslangValidator")
     with tempfile.TemporaryDirectory(prefix="shaderkit-glslang-") as tmp:
-        names = []
-        for k, job in enumerate(jobs):
-            name = f"{k:04d}.{job.stage.extension}"  # the extension gives glslang the stage
-            Path(tmp, name).write_text(job.emitted.text, encoding="utf-8")
-            names.append(name)
+        names = _write_jobs(tmp, jobs)
         try:
             proc = subprocess.run([glslang, *names], cwd=tmp, capture_output=True, text=True,
                                   timeout=TIMEOUT_S + len(jobs) // 4, env=env)
@@ -215,11 +221,7 @@ def _compile_spirv(jobs: Sequence[GlslJob]) -> list[list[Diagnostic]] | None:
         return [validate_glsl(j.emitted, j.stage, j.profile, entry_span=j.entry_span)]
     glslang, env = _tool("glslangValidator")
     with tempfile.TemporaryDirectory(prefix="shaderkit-glslang-") as tmp:
-        names = []
-        for k, job in enumerate(jobs):
-            name = f"{k:04d}.{job.stage.extension}"
-            Path(tmp, name).write_text(job.emitted.text, encoding="utf-8")
-            names.append(name)
+        names = _write_jobs(tmp, jobs)
         args = [glslang, "-l", "-V", "--target-env", "vulkan1.0", *names]  # writes <stage>.spv
         try:
             proc = subprocess.run(args, cwd=tmp, capture_output=True, text=True, timeout=TIMEOUT_S, env=env)
