@@ -52,7 +52,9 @@ EPS = 2.0**-23
 # an xfail(strict=True) test in tests/regressions/ (the file is named in the comment). When the
 # lead fixes the bug, the regression test XPASSes (strict: the suite fails), and its entry here
 # is deleted in the same commit, so the fuzzer covers the feature again.
-KNOWN_BUGS: frozenset[str] = frozenset()
+KNOWN_BUGS: frozenset[str] = frozenset({
+    "while_counter",  # tests/regressions/test_regress_mesa_loop_counter_equals_start.py (a Mesa bug)
+})
 # The names each of those features means (a feature not listed here is not a name).
 AVOIDED_NAMES: dict[str, set[str]] = {}
 
@@ -1461,9 +1463,10 @@ class Writer:
             cond += f" and {self.cond(scope).text}"
         lines.append(f"{indent}while {cond}:")
         lines.append(f"{indent}    {counter} += 1")
-        # the counter is the loop's own: nothing else writes it, so the loop ends
-        slot = Slot(counter, INT, 0, cap, True, writable=False, local=True)
-        scope.slots.append(slot)
+        # the counter is the loop's own: nothing else writes it, so the loop ends. While Mesa
+        # miscompiles `counter == 0` in the body (KNOWN_BUGS "while_counter"), the body can't read it.
+        if "while_counter" not in self.avoid:
+            scope.slots.append(Slot(counter, INT, 0, cap, True, writable=False, local=True))
         self.block(self.nested(scope, loop_depth=scope.loop_depth + 1), lines, indent + "    ", self.num(1, 3))
         scope.uniform_cf = False
 
