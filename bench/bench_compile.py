@@ -26,6 +26,9 @@ import time
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
+ROOT = HERE.parent
+# Measure this checkout, not whichever tree the venv's editable install points at.
+sys.path.insert(0, str(ROOT))
 EFFECT = HERE / "effects" / "lit_parallax150.py"
 TARGETS = ("glsl330", "glsl450", "gles300", "wgsl")
 
@@ -86,8 +89,10 @@ def main() -> None:
     exe = Path(sys.executable).parent / "shaderkit"
     with tempfile.TemporaryDirectory() as out, tempfile.TemporaryDirectory() as pyc:
         cmd = [str(exe), "compile", str(EFFECT), "--target", "all", "-o", out]
-        env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"} | {"PYTHONPYCACHEPREFIX": pyc}
-        no_pyc = os.environ | {"PYTHONDONTWRITEBYTECODE": "1"}
+        here = {"PYTHONPATH": os.pathsep.join([str(ROOT), *filter(None, [os.environ.get("PYTHONPATH")])])}
+        env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+        env |= {"PYTHONPYCACHEPREFIX": pyc} | here
+        no_pyc = os.environ | {"PYTHONDONTWRITEBYTECODE": "1"} | here
         subprocess.run(cmd, check=True, capture_output=True, env=env)  # grammar and bytecode caches now on disk
         cold, cold_cpu = median_child_ms(cmd, args.cold_runs, env)
         src, src_cpu = median_child_ms(cmd, args.cold_runs, no_pyc)
