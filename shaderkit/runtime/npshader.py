@@ -762,22 +762,22 @@ def _lerp_plane(plane: np.ndarray, i00: np.ndarray, i01: np.ndarray, i10: np.nda
                 fx: np.ndarray, fy: np.ndarray) -> np.ndarray:
     """lerp(lerp(t00, t01, fx), lerp(t10, t11, fx), fy) of one channel, every step in place
     on fresh arrays."""
-    top = plane.take(i00)
-    t01 = plane.take(i01)
-    t01 -= top
-    t01 *= fx
-    top += t01
-    del t01
-    bot = plane.take(i10)
-    t11 = plane.take(i11)
-    t11 -= bot
-    t11 *= fx
-    bot += t11
-    del t11
+    top = _lerp_taken(plane, i00, i01, fx)
+    bot = _lerp_taken(plane, i10, i11, fx)
     bot -= top
     bot *= fy
     top += bot
     return top
+
+
+def _lerp_taken(plane: np.ndarray, ia: np.ndarray, ib: np.ndarray, f: np.ndarray) -> np.ndarray:
+    """a + (b - a) * f of the texels at `ia` and `ib`, in place on the gathered arrays."""
+    a = plane.take(ia)
+    b = plane.take(ib)
+    b -= a
+    b *= f
+    a += b
+    return a
 
 
 def _filter_level(
