@@ -25,7 +25,18 @@ import numpy as np
 from shaderkit.backends.common import Emitted, Writer
 from shaderkit.diagnostics import Diagnostic, ShaderkitError, Span
 from shaderkit.ir import nodes as ir
-from shaderkit.ir.types import Kind, Matrix, Scalar, StructKind, StructType, Type, Vector, VoidType
+from shaderkit.ir.types import (
+    Kind,
+    Matrix,
+    Scalar,
+    StructKind,
+    StructType,
+    Type,
+    Vector,
+    VoidType,
+    array_shape,
+    component_kind,
+)
 from shaderkit.targets import load_table
 
 __all__ = ["emit_numpy"]
@@ -67,26 +78,8 @@ def _user_name(want: str) -> str:
     return "u" + name if name.startswith("_") else name
 
 
-def _kind_name(t: Type) -> str:
-    if isinstance(t, (Scalar, Vector)):
-        return t.kind.value
-    if isinstance(t, Matrix):
-        return "float"
-    raise TypeError(f"{t} has no component kind")
-
-
-def _shape(t: Type) -> tuple[int, ...]:
-    if isinstance(t, Scalar):
-        return ()
-    if isinstance(t, Vector):
-        return (t.size,)
-    if isinstance(t, Matrix):
-        return (t.size, t.size)
-    raise TypeError(f"{t} has no array shape")
-
-
 def _rank(t: Type) -> int:
-    return len(_shape(t)) if isinstance(t, (Scalar, Vector, Matrix)) else 0
+    return len(array_shape(t)) if isinstance(t, (Scalar, Vector, Matrix)) else 0
 
 
 def _wrap_int(v: int, kind: Kind) -> int:
@@ -394,8 +387,8 @@ loops run while any lane is active, and `return` stores into `_ret` for the retu
             for f in b.fields:
                 fields[f.name] = {
                     "type": str(f.type),
-                    "kind": _kind_name(f.type),
-                    "shape": _shape(f.type),
+                    "kind": component_kind(f.type),
+                    "shape": array_shape(f.type),
                     "default": f.default,
                 }
             blocks[b.name] = {"block": b.name, "instance": self.uniform_py[b.name], "fields": fields}
@@ -495,7 +488,7 @@ loops run while any lane is active, and `return` stores into `_ret` for the retu
         inputs: dict[str, Any] = {}
         kw: list[str] = []
         for f in fields:
-            spec = {"type": str(f.type), "kind": _kind_name(f.type), "shape": _shape(f.type)}
+            spec = {"type": str(f.type), "kind": component_kind(f.type), "shape": array_shape(f.type)}
             if f.builtin:
                 spec["builtin"] = f.builtin
             if e.stage is ir.Stage.COMPUTE or (
@@ -547,15 +540,15 @@ loops run while any lane is active, and `return` stores into `_ret` for the retu
         outputs: dict[str, Any] = {}
         if e.stage is ir.Stage.VERTEX and isinstance(rt, StructType):
             for f in rt.fields:
-                outputs[f.name] = {"type": str(f.type), "kind": _kind_name(f.type), "shape": _shape(f.type)}
+                outputs[f.name] = {"type": str(f.type), "kind": component_kind(f.type), "shape": array_shape(f.type)}
                 if f.builtin:
                     outputs[f.name]["builtin"] = f.builtin
         elif e.stage is ir.Stage.FRAGMENT:
-            outputs["color"] = {"type": str(rt), "kind": _kind_name(rt), "shape": _shape(rt)}
+            outputs["color"] = {"type": str(rt), "kind": component_kind(rt), "shape": array_shape(rt)}
             if discards:
                 outputs["discarded"] = {"type": "bool", "kind": "bool", "shape": ()}
         else:
-            outputs["value"] = {"type": str(rt), "kind": _kind_name(rt), "shape": _shape(rt)}
+            outputs["value"] = {"type": str(rt), "kind": component_kind(rt), "shape": array_shape(rt)}
 
         sig = ", ".join(
             [f"{k}=None" for k in kw]
@@ -1293,8 +1286,8 @@ class _FunctionWriter:
         if isinstance(t, Scalar):
             return self.literal_text(ir.Literal(False if t.kind is Kind.BOOL else 0, t), bare=False)
         if isinstance(t, (Vector, Matrix)):
-            dt = self.t["dtypes"][_kind_name(t)]
-            return f"np.zeros({(1,) + _shape(t)!r}, {dt})"
+            dt = self.t["dtypes"][component_kind(t)]
+            return f"np.zeros({(1,) + array_shape(t)!r}, {dt})"
         if isinstance(t, StructType):
             cls = self.m.struct_py[t.name]
             fm = self.m.field_py[t.name]
@@ -1420,7 +1413,7 @@ class _FunctionWriter:
     def binary(self, e: ir.Binary, ctx: _Ctx) -> tuple[str, int]:
         op = e.op
         lt, rt = e.left.type, e.right.type
-        kind = _kind_name(lt) if isinstance(lt, (Scalar, Vector, Matrix)) else None
+        kind = component_kind(lt) if isinstance(lt, (Scalar, Vector, Matrix)) else None
         left, right = e.left, e.right
         if op.name in _SPLAT_AS_SCALAR_OPS:
             left, right = _scalarise_splats((left, right), e.type)
@@ -1525,9 +1518,9 @@ class _FunctionWriter:
 
     def convert(self, e: ir.Convert, ctx: _Ctx) -> tuple[str, int]:
         src = e.operand.type
-        dst = _kind_name(e.type)
+        dst = component_kind(e.type)
         x = self.expr(e.operand, ctx)
-        if _kind_name(src) == dst:
+        if component_kind(src) == dst:
             return x
         if dst == "bool":
             return f"{self.wrap(x, _P_CMP + 1)} != 0", _P_CMP

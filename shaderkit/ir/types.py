@@ -165,6 +165,25 @@ def kind_of(t: Type) -> Kind | None:
     return None
 
 
+def component_kind(t: Type) -> str:
+    """The component kind's name (`float` for matrices); a TypeError for non-numeric types."""
+    k = kind_of(t)
+    if k is None:
+        raise TypeError(f"{t} has no component kind")
+    return k.value
+
+
+def array_shape(t: Type) -> tuple[int, ...]:
+    """The NumPy shape of one value: () for scalars, (n,) for vectors, (n, n) for matrices."""
+    if isinstance(t, Scalar):
+        return ()
+    if isinstance(t, Vector):
+        return (t.size,)
+    if isinstance(t, Matrix):
+        return (t.size, t.size)
+    raise TypeError(f"{t} has no array shape")
+
+
 def width(t: Type) -> int:
     """Number of components of a scalar or vector (1 for scalars)."""
     if isinstance(t, Vector):

@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 
 from shaderkit.ir import nodes as ir
-from shaderkit.ir.types import Matrix, Scalar, StructType, Type, Vector
+from shaderkit.ir.types import StructType, Type, array_shape, component_kind
 from shaderkit.runtime import npshader as sk
 from shaderkit.runtime.npshader import ShaderInputError, Texture
 
@@ -233,26 +233,8 @@ def _check_textures(entry: str, meta: dict[str, Any], textures: dict[str, Any]) 
 # The IR's view of an entry (GL and WebGPU runs)
 
 
-def _kind(t: Type) -> str:
-    if isinstance(t, (Scalar, Vector)):
-        return t.kind.value
-    if isinstance(t, Matrix):
-        return "float"
-    raise TypeError(f"{t} has no component kind")
-
-
-def _shape(t: Type) -> tuple[int, ...]:
-    if isinstance(t, Scalar):
-        return ()
-    if isinstance(t, Vector):
-        return (t.size,)
-    if isinstance(t, Matrix):
-        return (t.size, t.size)
-    raise TypeError(f"{t} has no array shape")
-
-
 def _spec(t: Type, **extra: Any) -> dict[str, Any]:
-    return {"type": str(t), "kind": _kind(t), "shape": _shape(t), **extra}
+    return {"type": str(t), "kind": component_kind(t), "shape": array_shape(t), **extra}
 
 
 def entry_discards(e: ir.EntryPoint) -> bool:
