@@ -50,33 +50,11 @@ def _print_diags(diags: list[Diagnostic], stream=None) -> None:
 
 
 def write_atomically(files: dict[Path, str]) -> None:
-    """Write every file through a temporary next to it and a rename: a reader sees the old
-    file or the whole new one, never half of it."""
-    for path in files:
-        path.parent.mkdir(parents=True, exist_ok=True)
+    """Write every file through a temporary next to it and a rename (`shaderkit.files`)."""
+    from shaderkit import files as atomic
+
     for path, text in files.items():
-        fd, tmp = _temporary_next_to(path)
-        try:
-            with os.fdopen(fd, "w", encoding="utf-8") as f:
-                f.write(text)
-            os.replace(tmp, path)
-        except BaseException:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
-            raise
-
-
-def _temporary_next_to(path: Path) -> tuple[int, str]:
-    """A new file `.<name>.<pid>.<n>.tmp` beside `path`, created exclusively with mode 0600, as
-    `tempfile.mkstemp` would (without importing tempfile, shutil, bz2, lzma and random)."""
-    flags = os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_CLOEXEC", 0)
-    for n in range(10_000):
-        tmp = str(path.parent / f".{path.name}.{os.getpid()}.{n}.tmp")
-        try:
-            return os.open(tmp, flags, 0o600), tmp
-        except FileExistsError:
-            continue
-    raise FileExistsError(f"no free temporary name next to {path}")
+        atomic.write_atomically(path, text)
 
 
 # ---- compile --------------------------------------------------------------------------------

@@ -22,6 +22,8 @@ import threading
 from importlib.util import MAGIC_NUMBER
 from types import CodeType
 
+from shaderkit.files import write_atomically
+
 __all__ = ["dataclass", "field"]
 
 field = dataclasses.field
@@ -72,18 +74,10 @@ def _save() -> None:
     if not _new or _codes is None:
         return
     keep = _codes if len(_codes) <= _MAX_ENTRIES else {k: _codes[k] for k in _used}
-    path = _cache_file()
-    tmp = f"{path}.{os.getpid()}.tmp"
     try:
-        os.makedirs(os.path.dirname(path), exist_ok=True)
-        with open(tmp, "wb") as f:
-            marshal.dump(keep, f)
-        os.replace(tmp, path)
+        write_atomically(_cache_file(), marshal.dumps(keep))
     except OSError:  # an unwritable cache only costs the next process the compile
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
+        pass
 
 
 def _create_fn(name, args, body, *, globals=None, locals=None, return_type=dataclasses.MISSING):

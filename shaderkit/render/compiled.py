@@ -15,7 +15,6 @@ from __future__ import annotations
 import hashlib
 import os
 import pickle
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -23,6 +22,7 @@ from shaderkit.api import load
 from shaderkit.check.checker import OptionDecl
 from shaderkit.compiler import option_decls
 from shaderkit.emit import Output, emit_target
+from shaderkit.files import write_atomically
 from shaderkit.ir.nodes import Program
 
 __all__ = ["CompiledEffect", "compile_effect"]
@@ -101,12 +101,8 @@ def _read(file: Path) -> dict | None:
 
 
 def _write(file: Path, entry: dict) -> None:
-    try:
-        file.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=f".{file.name}.", dir=file.parent)
-        with os.fdopen(fd, "wb") as f:
-            pickle.dump(entry, f, protocol=pickle.HIGHEST_PROTOCOL)
-        os.replace(tmp, file)  # readers see the old entry or the whole new one
+    try:  # readers see the old entry or the whole new one
+        write_atomically(file, lambda f: pickle.dump(entry, f, protocol=pickle.HIGHEST_PROTOCOL))
     except OSError:
         pass  # an unwritable cache must not stop a render
 

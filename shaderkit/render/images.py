@@ -7,12 +7,12 @@ a file (docs/conventions.md).
 
 from __future__ import annotations
 
-import os
-import tempfile
 from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
+
+from shaderkit.files import write_atomically
 
 __all__ = ["read_image", "rgba8_levels", "to_rgb8", "write_gif", "write_png"]
 
@@ -53,29 +53,13 @@ def to_rgb8(frame: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(a[::-1])
 
 
-def _atomic(path: Path, write) -> None:
-    """Write through a temporary next to `path` and a rename: never half a file."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=path.suffix, dir=path.parent)
-    os.close(fd)
-    try:
-        write(tmp)
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes 0600; a picture is an ordinary file
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-
-
 def write_png(path: Path, rgb: np.ndarray, compress_level: int = 1) -> None:
     """Level 1 by default: a third of the time of pillow's default 6 for files ~20 % larger
     (at 1280x720 that is ~0.3 s of a cold render); pass 9 for pictures that get committed."""
     from PIL import Image
 
-    _atomic(path, lambda tmp: Image.fromarray(rgb).save(tmp, format="PNG", compress_level=compress_level))
+    write_atomically(path, lambda f: Image.fromarray(rgb).save(f, format="PNG", compress_level=compress_level),
+                     public=True)
 
 
 def write_gif(path: Path, frames: Sequence[np.ndarray], fps: float) -> None:
@@ -87,5 +71,5 @@ def write_gif(path: Path, frames: Sequence[np.ndarray], fps: float) -> None:
     palette = ims[len(ims) // 2].quantize(colors=255, method=Image.Quantize.MEDIANCUT)
     quant = [im.quantize(palette=palette, dither=Image.Dither.FLOYDSTEINBERG) for im in ims]
     ms = max(20, int(round(1000.0 / fps)))
-    _atomic(path, lambda tmp: quant[0].save(tmp, format="GIF", save_all=True, append_images=quant[1:],
+    write_atomically(path, lambda f: quant[0].save(f, format="GIF", save_all=True, append_images=quant[1:],
                                             duration=ms, loop=0, disposal=1))

@@ -17,13 +17,13 @@ import hashlib
 import json
 import os
 import sys
-import tempfile
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
 
 from shaderkit import __version__
+from shaderkit.files import write_atomically
 
 __all__ = ["CACHE_FORMAT", "VariantCache", "cache_key", "compiler_fingerprint", "default_cache_dir"]
 
@@ -152,18 +152,8 @@ class VariantCache:
         checksum = hashlib.sha256(_payload_bytes(payload)).hexdigest()
         entry = {"format": CACHE_FORMAT, "key": key, "checksum": checksum, "payload": payload}
         data = _canonical(entry, sort_keys=False)
-        try:
-            path.parent.mkdir(parents=True, exist_ok=True)
-            fd, tmp = tempfile.mkstemp(prefix=f".{key[:16]}.", suffix=".tmp", dir=path.parent)
-            try:
-                with os.fdopen(fd, "wb") as f:
-                    # no fsync: after a crash a torn entry fails its checksum and is rebuilt
-                    f.write(data)
-                os.replace(tmp, path)
-            except BaseException:
-                if os.path.exists(tmp):
-                    os.unlink(tmp)
-                raise
+        try:  # no fsync: after a crash a torn entry fails its checksum and is rebuilt
+            write_atomically(path, data)
         except OSError as e:
             self.warn(f"cannot write cache entry {path}: {e}")
             return
