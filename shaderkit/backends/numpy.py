@@ -37,6 +37,7 @@ from shaderkit.ir.types import (
     array_shape,
     component_kind,
 )
+from shaderkit.ir.walk import body_expressions, children, expressions, statement_expressions, statements
 from shaderkit.targets import load_table
 
 __all__ = ["emit_numpy"]
@@ -133,36 +134,6 @@ def _scalarise_splats(args: tuple[Any, ...], result: Type) -> tuple[Any, ...]:
     return tuple(a if s is None else s for s, a in zip(splats, args, strict=True))
 
 
-def _walk_exprs(e: Any) -> Any:
-    """Every expression node under `e` (itself included)."""
-    stack = [e]
-    while stack:
-        x = stack.pop()
-        yield x
-        for name in ("base", "index", "operand", "left", "right", "cond", "if_true", "if_false"):
-            c = getattr(x, name, None)
-            if c is not None and not isinstance(c, (str, int, float, tuple, Type)):
-                stack.append(c)
-        for c in getattr(x, "args", ()) or ():
-            stack.append(c)
-
-
-def _stmt_exprs(s: ir.Stmt) -> list[Any]:
-    if isinstance(s, ir.Declare):
-        return [s.value] if s.value is not None else []
-    if isinstance(s, ir.Assign):
-        return [s.target, s.value]
-    if isinstance(s, ir.If):
-        return [s.cond]
-    if isinstance(s, ir.ForRange):
-        return [s.start, s.stop]
-    if isinstance(s, ir.While):
-        return [s.cond]
-    if isinstance(s, ir.Return):
-        return [s.value] if s.value is not None else []
-    return []
-
-
 def _program_structs(p: ir.Program) -> list[StructType]:
     """Every struct type the program's code can hold: listed ones first, then any reached
     through uniform blocks, signatures and fields."""
@@ -188,18 +159,8 @@ def _program_structs(p: ir.Program) -> list[StructType]:
     return list(out.values())
 
 
-def _walk_stmts(stmts: list[ir.Stmt]) -> Any:
-    for s in stmts:
-        yield s
-        if isinstance(s, ir.If):
-            yield from _walk_stmts(s.then)
-            yield from _walk_stmts(s.orelse)
-        elif isinstance(s, (ir.ForRange, ir.While)):
-            yield from _walk_stmts(s.body)
-
-
 def _has_return(stmts: list[ir.Stmt]) -> bool:
-    return any(isinstance(s, (ir.Return, ir.Discard)) for s in _walk_stmts(stmts))
+    return any(isinstance(s, (ir.Return, ir.Discard)) for s in statements(stmts))
 
 
 def _loop_exits(stmts: list[ir.Stmt]) -> set[str]:
@@ -406,18 +367,16 @@ loops run while any lane is active, and `return` stores into `_ret` for the retu
         names: set[str] = set()
         deriv = False
         derivs = set(self.t["texture"]["derivative_builtins"])
-        for s in _walk_stmts(body):
-            for root in _stmt_exprs(s):
-                for e in _walk_exprs(root):
-                    if isinstance(e, ir.UniformRef):
-                        names.add(self.uniform_py[e.block])
-                    elif isinstance(e, ir.TextureRef):
-                        names.add(self.texture_py[e.name])
-                    elif isinstance(e, ir.Call) and e.function in self.fn_info:
-                        names.update(self.fn_info[e.function].resources)
-                        deriv |= self.fn_info[e.function].derivatives
-                    elif isinstance(e, ir.BuiltinCall) and e.name in derivs:
-                        deriv = True
+        for e in body_expressions(body):
+            if isinstance(e, ir.UniformRef):
+                names.add(self.uniform_py[e.block])
+            elif isinstance(e, ir.TextureRef):
+                names.add(self.texture_py[e.name])
+            elif isinstance(e, ir.Call) and e.function in self.fn_info:
+                names.update(self.fn_info[e.function].resources)
+                deriv |= self.fn_info[e.function].derivatives
+            elif isinstance(e, ir.BuiltinCall) and e.name in derivs:
+                deriv = True
         textures = set(self.texture_py.values())
         return sorted(names, key=lambda n: (n in textures, n)), deriv
 
@@ -694,7 +653,7 @@ class _FunctionWriter:
         self.discard_entry = (
             entry is not None
             and entry.stage is ir.Stage.FRAGMENT
-            and any(isinstance(s, ir.Discard) for s in _walk_stmts(body))
+            and any(isinstance(s, ir.Discard) for s in statements(body))
         )
 
     # ------------------------------------------------------------------ naming
@@ -734,14 +693,14 @@ class _FunctionWriter:
         visible: list[set[str]] = [set(fn_scope)]
 
         def refs(e: Any) -> None:
-            for x in _walk_exprs(e):
+            for x in expressions(e):
                 if isinstance(x, ir.Local) and not any(x.name in v for v in visible):
                     hoist.add(x.name)
 
         def block(stmts: list[ir.Stmt], extra: set[str] | None = None) -> None:
             visible.append(set(extra or ()))
             for s in stmts:
-                for e in _stmt_exprs(s):
+                for e in statement_expressions(s):
                     refs(e)
                 if isinstance(s, ir.Declare):
                     if declared.get(s.name) == s.type:
@@ -801,7 +760,7 @@ class _FunctionWriter:
             info = self.m.fn_info.get(e.function)
             r = info is not None and not info.takes_mask and all(self.uniform(a) for a in e.args)
         else:
-            kids = [c for c in _children(e)]
+            kids = children(e)
             r = all(self.uniform(c) for c in kids)
         self.uniform_memo[key] = r
         return r
@@ -1535,13 +1494,3 @@ def _tuple_text(names: list[str]) -> str:
     if len(names) == 1:
         return f"({names[0]},)"
     return f"({', '.join(names)})"
-
-
-def _children(e: Any) -> list[Any]:
-    out = []
-    for name in ("base", "index", "operand", "left", "right", "cond", "if_true", "if_false"):
-        c = getattr(e, name, None)
-        if c is not None and not isinstance(c, (str, int, float, tuple, Type)):
-            out.append(c)
-    out.extend(getattr(e, "args", ()) or ())
-    return out
