@@ -17,10 +17,13 @@ from pathlib import Path
 from lark import Lark, Token
 from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput, UnexpectedToken
 from lark.indenter import DedentError, PythonIndenter
+from lark.parse_tree_builder import ExpandSingleChild
 from lark.parsers.lalr_analysis import Shift
 
 from shaderkit.diagnostics import Diagnostic, ShaderkitError, Span
 from shaderkit.frontend import ast
+from shaderkit.frontend.lexer import Lexer, TooDeep
+from shaderkit.frontend.lexer import Unsupported as LexerUnsupported
 
 GRAMMAR_PATH = Path(__file__).resolve().parent.parent.parent / "grammar" / "shaderkit.lark"
 # The parser's construction:
@@ -36,12 +39,17 @@ MAX_CHAIN = 2000  # operands in one flat operator chain such as 1 + 1 + ... + 1
 
 
 class _Indenter(PythonIndenter):
-    """Python's indenter, plus a bound on bracket and indentation depth, and Python's soft
-    keywords: `match` and `case` are names except where they begin a match statement or a
-    case clause (the grammar's MATCH and CASE, which the lexer never makes itself)."""
+    """Python's indenter, the depth bound and the soft keywords, after lark's own lexer (where
+    our fused lexer can't be used, see `_fast`)."""
 
     def process(self, stream: Iterator[Token]) -> Iterator[Token]:
-        return _soft_keywords(super().process(stream), self)
+        return _soft_keywords(self._bounded(super().process(stream)))
+
+    def _bounded(self, tokens: Iterator[Token]) -> Iterator[Token]:
+        for tok in tokens:
+            if self.paren_level > MAX_NESTING or len(self.indent_level) > MAX_NESTING:
+                raise TooDeep(tok)
+            yield tok
 
 
 _LINE_STARTS = frozenset({"_NEWLINE", "_INDENT", "_DEDENT"})
@@ -56,19 +64,14 @@ _OPEN = frozenset({"LPAR", "LSQB", "LBRACE"})
 _CLOSE = frozenset({"RPAR", "RSQB", "RBRACE"})
 
 
-def _soft_keywords(stream: Iterator[Token], ind: _Indenter) -> Iterator[Token]:
-    """The indenter's tokens, with the depth bound checked after each, and `match` / `case`
-    retyped where they are keywords (decided on the whole logical line)."""
+def _soft_keywords(stream: Iterator[Token]) -> Iterator[Token]:
+    """Python's soft keywords: `match` / `case` retyped as MATCH / CASE where they begin a match
+    statement or a case clause (decided on the whole logical line), names everywhere else."""
     at_start = True
-    levels = ind.indent_level
     for tok in stream:
-        if ind.paren_level > MAX_NESTING or len(levels) > MAX_NESTING:
-            raise _TooDeep(tok)
         if at_start and tok.type == "NAME" and (tok == "match" or tok == "case"):
             line = [tok]
             for t in stream:
-                if ind.paren_level > MAX_NESTING or len(levels) > MAX_NESTING:
-                    raise _TooDeep(t)
                 line.append(t)
                 if t.type == "_NEWLINE":
                     break
@@ -99,11 +102,6 @@ def _is_keyword(line: list[Token]) -> bool:
     return False
 
 
-class _TooDeep(Exception):
-    def __init__(self, tok: Token):
-        self.tok = tok
-
-
 def _cache_path() -> str | bool:
     import hashlib
 
@@ -126,45 +124,100 @@ _LOCK = threading.Lock()
 def _parser() -> Lark:
     runtime = dict(postlex=_Indenter(), transformer=_Builder("<effect>"))
     try:
-        parser = Lark.open(str(GRAMMAR_PATH), cache=_cache_path(), **OPTIONS, **runtime)
+        return Lark.open(str(GRAMMAR_PATH), cache=_cache_path(), **OPTIONS, **runtime)
     except OSError:  # an unwritable cache must not stop a compile
-        parser = Lark.open(str(GRAMMAR_PATH), **OPTIONS, **runtime)
-    _fast_reductions(parser)
-    return parser
+        return Lark.open(str(GRAMMAR_PATH), **OPTIONS, **runtime)
 
 
-class _Reduction:
-    """What lark's LALR loop reads of a rule when it reduces (its length, its origin's name),
-    hashed by identity: lark's `Rule` hashes and compares in Python, and the table loaded from
-    the cache holds copies of the rules its callbacks are keyed by, so every reduction cost a
-    Python `__hash__` and a deep `__eq__` (a third of the parse)."""
+class _Table:
+    """lark's LALR table for the grammar, in the form one loop reads fastest: per state, a
+    terminal or rule name maps to the state to shift to (an int) or to a reduction
+    (its length, the name it reduces to, lark's callback for it: our `_Builder`'s method)."""
 
-    __slots__ = ("expansion", "origin")
-
-    def __init__(self, rule):
-        self.expansion = rule.expansion
-        self.origin = rule.origin
-
-
-def _fast_reductions(lark: Lark) -> None:
-    try:
+    def __init__(self, lark: Lark):
         inner = lark.parser.parser.parser  # lark's LALR `_Parser`: its table and its callbacks
-        callbacks, states = inner.callbacks, inner.parse_table.states
-    except AttributeError:  # another lark version's internals: keep its own (slower) reductions
-        return
-    shift = Shift
-    light: dict[int, _Reduction] = {}
-    fast_callbacks = {k: v for k, v in callbacks.items() if isinstance(k, str)}
-    for actions in states.values():
-        for term, (action, arg) in actions.items():
-            if action is shift:
-                continue
-            r = light.get(id(arg))
-            if r is None:
-                r = light[id(arg)] = _Reduction(arg)
-                fast_callbacks[r] = callbacks[arg]
-            actions[term] = (action, r)
-    inner.callbacks = fast_callbacks
+        table = inner.parse_table
+        self.start = table.start_states["file_input"]
+        self.end = table.end_states["file_input"]
+        # keyed by identity: lark's `Rule` hashes and compares in Python (deep `__eq__`)
+        reductions: dict[int, tuple] = {}
+        self.states: dict[int, dict[str, int | tuple]] = {}
+        for state, actions in table.states.items():
+            row: dict[str, int | tuple] = {}
+            for term, (action, arg) in actions.items():
+                if action is Shift:
+                    row[term] = arg
+                    continue
+                r = reductions.get(id(arg))
+                if r is None:
+                    size, callback = len(arg.expansion), inner.callbacks[arg]
+                    if size == 1 and type(callback) is ExpandSingleChild:
+                        callback = None  # a `?rule` with one child hands it up: no call at all
+                    r = reductions[id(arg)] = (size, arg.origin.name, callback)
+                row[term] = r
+            self.states[state] = row
+
+    def parse(self, tokens: Iterator[Token]):
+        """lark's LALR loop (`lalr_parser_state.feed_token`) over our table, with the same
+        results; `tokens` ends with `$END`."""
+        states, end = self.states, self.end
+        state_stack = [self.start]
+        value_stack: list = []
+        for tok in tokens:
+            typ = tok.type
+            while True:
+                act = states[state_stack[-1]].get(typ)
+                if act.__class__ is int:
+                    state_stack.append(act)
+                    value_stack.append(tok)
+                    break
+                if act is None:
+                    raise self._unexpected(state_stack[-1], tok)
+                size, origin, callback = act
+                if callback is None:  # only the state changes
+                    state_stack[-1] = states[state_stack[-2]][origin]
+                else:
+                    if size:
+                        children = value_stack[-size:]
+                        del state_stack[-size:]
+                        del value_stack[-size:]
+                    else:
+                        children = []
+                    value_stack.append(callback(children))
+                    state_stack.append(states[state_stack[-1]][origin])
+                if state_stack[-1] == end:
+                    return value_stack[-1]
+        raise AssertionError("the token stream ended without `$END`")
+
+    def _unexpected(self, state: int, tok: Token) -> UnexpectedToken:
+        return UnexpectedToken(tok, {s for s in self.states[state] if s.isupper()})
+
+
+@cache
+def _fast() -> tuple[Lexer, _Table] | None:
+    """Our lexer and LALR loop over lark's grammar analysis: ~2.5x faster than `Lark.parse`
+    (lark makes four generator steps and a line-counter call per token, and its loop reads
+    attributes per reduction). None where this lark's internals differ: lark parses itself."""
+    lark = _parser()
+    try:
+        return Lexer(lark.lexer_conf, MAX_NESTING), _Table(lark)
+    except (AttributeError, KeyError, LexerUnsupported):
+        return None
+
+
+def _tokens(lexer: Lexer, src: str) -> Iterator[Token]:
+    tokens = lexer.tokens(src)
+    if "match" in src or "case" in src:  # the soft keywords' pass costs a step per token
+        tokens = _soft_keywords(tokens)
+    return tokens
+
+
+def _parse(src: str):
+    fast = _fast()
+    if fast is None:
+        return _parser().parse(src)
+    lexer, table = fast
+    return table.parse(_tokens(lexer, src))
 
 
 def _tok_span(path: str, t: Token) -> Span:
@@ -610,6 +663,9 @@ def _syntax_diag(path: str, err: UnexpectedInput, text: str) -> Diagnostic:
         if tok.type in ("_INDENT", "_DEDENT") and tok.end_line is not None:
             # the indenter borrows the position of the newline before the indented line
             line, col = tok.end_line, tok.end_column
+        elif tok.type == "$END":  # lark puts it at the last token, or at 1:1: show where the text ends
+            lines = text.rstrip("\n").split("\n")
+            line, col = len(lines), len(lines[-1]) + 1
         width = 1 if tok.type in ("_NEWLINE", "_INDENT", "_DEDENT", "$END") else max(1, len(str(tok)))
         span = Span(path, line, col, line, col + width)
         hint = None
@@ -656,10 +712,10 @@ def parse_module(text: str, path: str) -> ast.Module:
         lark = _parser()
         with _LOCK:
             lark.options.transformer.path = path
-            body = lark.parse(src)
+            body = _parse(src)
     except UnexpectedInput as e:
         raise ShaderkitError([_syntax_diag(path, e, src)]) from None
-    except _TooDeep as e:
+    except TooDeep as e:
         raise ShaderkitError(
             [Diagnostic("E005", f"nesting deeper than {MAX_NESTING} levels", _tok_span(path, e.tok))]
         ) from None
