@@ -45,6 +45,14 @@ class Writer:
     def dedent(self) -> None:
         self.depth -= 1
 
+    def lines(self) -> tuple[list[str], list[Span | None]]:
+        """What was written so far, to `extend` another writer with (at depth 0)."""
+        return self._lines, self._spans
+
+    def extend(self, lines: tuple[list[str], list[Span | None]]) -> None:
+        self._lines.extend(lines[0])
+        self._spans.extend(lines[1])
+
     def finish(self) -> Emitted:
         return Emitted("\n".join(self._lines) + "\n", list(self._spans))
 

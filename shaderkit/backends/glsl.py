@@ -80,6 +80,13 @@ class Dialect:
     field_words: frozenset[str]
     module_reserved: frozenset[str]  # keywords | functions: what no user name may be
 
+    @property
+    def body_key(self) -> tuple[int, ...]:
+        """Equal for dialects that name and spell everything inside a function alike (the three
+        profiles share these tables): their function text is the same, so it is written once."""
+        return (id(self.types), id(self.binary), id(self.vector_compare), id(self.unary), id(self.helpers),
+                id(self.builtins), id(self.keywords), id(self.functions), id(self.field_words))
+
 
 @cache
 def dialect(profile: str) -> Dialect:
@@ -108,19 +115,29 @@ def dialect(profile: str) -> Dialect:
         stage_builtins[stage] = entries
     return Dialect(
         profile=prof,
+        stage_builtins=stage_builtins,
+        stage_outputs={k: dict(v) for k, v in t["stage_outputs"].items()},
+        vulkan_clip=bool(p.get("vulkan_clip", False)),
+        **_shared_tables(),
+    )
+
+
+@cache
+def _shared_tables() -> dict[str, object]:
+    """The tables every profile reads the same way (one set of objects: see `Dialect.body_key`)."""
+    t = load_table("glsl")
+    keywords, functions = frozenset(t["reserved"]["keywords"]), frozenset(t["reserved"]["functions"])
+    return dict(
         types=dict(t["types"]),
         binary={k: (v["op"], v["prec"]) for k, v in t["binary"].items()},
         vector_compare=dict(t["vector_compare"]),
         unary=dict(t["unary"]),
         helpers=dict(t["helpers"]),
         builtins=dict(t["builtins"]),
-        stage_builtins=stage_builtins,
-        stage_outputs={k: dict(v) for k, v in t["stage_outputs"].items()},
-        vulkan_clip=bool(p.get("vulkan_clip", False)),
-        keywords=frozenset(t["reserved"]["keywords"]),
-        functions=frozenset(t["reserved"]["functions"]),
+        keywords=keywords,
+        functions=functions,
         field_words=frozenset(t["reserved"]["fields"]),
-        module_reserved=frozenset(t["reserved"]["keywords"]) | frozenset(t["reserved"]["functions"]),
+        module_reserved=keywords | functions,
     )
 
 
@@ -693,7 +710,8 @@ class _GlslWriter:
         wrapper = {"out_color": "out_color"} if entry.stage is ir.Stage.FRAGMENT else {}
         if entry.stage is ir.Stage.COMPUTE:
             wrapper = {"out_data": "out_data", "OutData": "OutData"}
-        self.g = _name_globals(d, program, entry, self.reach, wrapper)
+        self.g = _per_program(program, ("globals", entry.name, d.body_key),
+                              lambda: _name_globals(d, program, entry, self.reach, wrapper))
         self.w = Writer()
 
     def type(self, t: Type) -> str:
@@ -824,6 +842,20 @@ class _GlslWriter:
     # -- functions
 
     def function(self, fn: _Fn) -> None:
+        """The function's text: written for the first profile, the same lines for the others."""
+        key = ("function", self.e.name, fn.name, id(fn.body), self.d.body_key)
+        lines = _per_program(self.p, key, lambda: self._function_lines(fn))
+        self.w.extend(lines)
+
+    def _function_lines(self, fn: _Fn) -> tuple[list[str], list[Span | None]]:
+        w, self.w = self.w, Writer()
+        try:
+            self._write_function(fn)
+            return self.w.lines()
+        finally:
+            self.w = w
+
+    def _write_function(self, fn: _Fn) -> None:
         # A local must not hide a module-level name the body may use, nor a GLSL built-in
         # function (the writer itself calls some the user never wrote: `clamp` for `saturate`).
         reserved = self.d.module_reserved
