@@ -57,31 +57,53 @@ class Lexer:
                         if s.pattern.flags <= r.pattern.flags:
                             embedded.add(s.name)
         scanned = [t for t in terminals if t.name not in embedded]
-        self._match = re.compile("|".join(f"(?P<{t.name}>{t.pattern.to_regexp()})" for t in scanned)).match
-        self._keywords = keywords
         self._ignore = frozenset(conf.ignore)
+        # Blanks between tokens are skipped with the token before them (one match, not two),
+        # where the grammar ignores a run of blanks and no other terminal starts with one.
+        blank = ""
+        for t in scanned:
+            rx = re.compile(t.pattern.to_regexp())
+            if t.name in self._ignore and rx.fullmatch(" \t\f") and not (rx.match("\n") or rx.match("x")):
+                blank = f"(?:{t.pattern.to_regexp()})?"
+        if blank and any(re.match(t.pattern.to_regexp(), c) and t.name not in self._ignore
+                         for t in scanned for c in " \t\f"):
+            blank = ""
+        # Each alternative is the terminal's pattern, then an empty group (the last group closed:
+        # `lastindex` names the terminal, and where it is the token ends), then the blanks after
+        # it. With the group at the start, as lark writes it, `re` enters every alternative to
+        # fail it; a pattern that starts with a literal or a set is skipped on its first character.
+        self._match = re.compile(
+            "|".join(f"(?:{t.pattern.to_regexp()})()" + (blank if t.name not in self._ignore else "")
+                     for t in scanned)).match
+        self._types: list[str | None] = [None]
+        for t in scanned:
+            self._types += [None] * re.compile(t.pattern.to_regexp()).groups + [t.name]
+        self._keywords = keywords
         self._allowed = {t.name for t in scanned} - self._ignore
         self._max_nesting = max_nesting
 
     def tokens(self, text: str) -> Iterator[Token]:
-        match, keywords, ignore, bound = self._match, self._keywords, self._ignore, self._max_nesting
+        match, types, keywords, ignore = self._match, self._types, self._keywords, self._ignore
+        bound, opening, closing = self._max_nesting, _OPEN, _CLOSE
         new = str.__new__
         pos, line, line_start, end_of_text = 0, 1, 0, len(text)
         paren, levels = 0, [0]
+        too_deep = False  # paren > bound or len(levels) > bound: raised at the next token, as lark's chain did
         tok = shown = None  # the last token scanned, the last one yielded
         while pos < end_of_text:
             m = match(text, pos)
             if m is None:
                 raise UnexpectedCharacters(text, pos, line, pos - line_start + 1, allowed=self._allowed)
-            typ = m.lastgroup
-            value = m.group()
-            end = m.end()
+            i = m.lastindex
+            typ = types[i]
+            end = m.end(i)
+            value = text[pos:end]
             start_line, start_col = line, pos - line_start + 1
             if "\n" in value:
                 line += value.count("\n")
                 line_start = pos + value.rindex("\n") + 1
             if typ in ignore:
-                pos = end
+                pos = m.end()
                 continue
             kw = keywords.get(typ)
             if kw is not None:
@@ -89,12 +111,12 @@ class Lexer:
             tok = new(Token, value)
             tok.type, tok.value, tok.start_pos, tok.end_pos = typ, value, pos, end
             tok.line, tok.column, tok.end_line, tok.end_column = start_line, start_col, line, end - line_start + 1
-            pos = end
+            pos = m.end()
             # Python's indenter: newlines inside brackets vanish; a line's indent opens or closes blocks
             if typ == "_NEWLINE":
                 if paren > 0:
                     continue
-                if paren > bound or len(levels) > bound:
+                if too_deep:
                     raise TooDeep(tok)
                 shown = tok
                 yield tok
@@ -113,14 +135,16 @@ class Lexer:
                         yield shown
                     if indent != levels[-1]:
                         raise DedentError(f"Unexpected dedent to column {indent}. Expected dedent to {levels[-1]}")
+                too_deep = len(levels) > bound
                 continue
-            if paren > bound or len(levels) > bound:
+            if too_deep:
                 raise TooDeep(tok)
             shown = tok
             yield tok
-            if typ in _OPEN:
+            if typ in opening:
                 paren += 1
-            elif typ in _CLOSE:
+                too_deep = paren > bound
+            elif typ in closing:
                 paren -= 1
         while len(levels) > 1:
             levels.pop()
