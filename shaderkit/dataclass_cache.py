@@ -17,6 +17,7 @@ import dataclasses
 import inspect
 import marshal
 import os
+import re
 import sys
 import threading
 from importlib.util import MAGIC_NUMBER
@@ -90,6 +91,8 @@ def _create_fn(name, args, body, *, globals=None, locals=None, return_type=datac
         locals["_return_type"] = return_type
         return_annotation = "->_return_type"
     args = ",".join(args)
+    if name == "__init__" and _FAST_FROZEN_INIT.active:
+        body = [_dict_store(b) for b in body]
     body = "\n".join(f"  {b}" for b in body)
     txt = f" def {name}({args}){return_annotation}:\n{body}"
     local_vars = ", ".join(locals.keys())
@@ -105,6 +108,20 @@ def _create_fn(name, args, body, *, globals=None, locals=None, return_type=datac
     return ns["__create_fn__"](**locals)
 
 
+# A frozen dataclass's `__init__` stores each field with `object.__setattr__(self, name, value)`
+# (a global lookup, an attribute lookup and a call: 5x the cost of a plain class's `__init__`).
+# Where the instance keeps its fields in `__dict__` (no `__slots__`), storing into the dict is
+# the same effect: the IR, the syntax tree and spans are built thousands of times a compile.
+_FROZEN_STORE = re.compile(r"^__dataclass_builtins_object__\.__setattr__\(self,('[A-Za-z_][A-Za-z_0-9]*'),(.*)\)$")
+_FAST_FROZEN_INIT = threading.local()
+_FAST_FROZEN_INIT.active = False
+
+
+def _dict_store(line: str) -> str:
+    m = _FROZEN_STORE.match(line)
+    return f"self.__dict__[{m.group(1)}]={m.group(2)}" if m else line
+
+
 def dataclass(cls=None, /, **kwargs):
     """`dataclasses.dataclass(cls, **kwargs)`, compiling each generated method at most once."""
 
@@ -113,9 +130,12 @@ def dataclass(cls=None, /, **kwargs):
             return dataclasses.dataclass(c, **kwargs)
         with _LOCK:
             dataclasses._create_fn = _create_fn
+            _FAST_FROZEN_INIT.active = (kwargs.get("frozen", False) and not kwargs.get("slots", False)
+                                        and "__slots__" not in c.__dict__)
             try:
                 return dataclasses.dataclass(c, **kwargs)
             finally:
                 dataclasses._create_fn = _ORIGINAL
+                _FAST_FROZEN_INIT.active = False
 
     return wrap if cls is None else wrap(cls)

@@ -6,8 +6,10 @@ message from glslang or naga can be printed at the user's line just like a type 
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import field
 from pathlib import Path
+
+from shaderkit.dataclass_cache import dataclass
 
 
 @dataclass(frozen=True)
