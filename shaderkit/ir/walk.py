@@ -2,28 +2,39 @@
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 
 from shaderkit.ir import nodes as ir
 
+# A dict from node class to its children, not a `match`: a leaf went through every case (ten
+# isinstance checks), and every backend and the checker walk every expression. A class not in
+# the table (a leaf, or a backend's subclass of a node) is looked up along its bases once.
+_CHILDREN: dict[type, Callable[[ir.Expr], tuple[ir.Expr, ...]]] = {
+    ir.FieldAccess: lambda e: (e.base,),
+    ir.Swizzle: lambda e: (e.base,),
+    ir.Index: lambda e: (e.base, e.index),
+    ir.Unary: lambda e: (e.operand,),
+    ir.Binary: lambda e: (e.left, e.right),
+    ir.Select: lambda e: (e.cond, e.if_true, e.if_false),
+    ir.Call: lambda e: e.args,
+    ir.BuiltinCall: lambda e: e.args,
+    ir.Construct: lambda e: e.args,
+    ir.Convert: lambda e: (e.operand,),
+}
+
+
+def _none(_: object) -> tuple:
+    return ()
+
+
+def _lookup(table: dict[type, Callable], cls: type) -> Callable:
+    f = next((table[b] for b in cls.__mro__ if b in table), _none)
+    table[cls] = f
+    return f
+
 
 def children(e: ir.Expr) -> tuple[ir.Expr, ...]:
-    match e:
-        case ir.FieldAccess() | ir.Swizzle():
-            return (e.base,)
-        case ir.Index():
-            return (e.base, e.index)
-        case ir.Unary():
-            return (e.operand,)
-        case ir.Binary():
-            return (e.left, e.right)
-        case ir.Select():
-            return (e.cond, e.if_true, e.if_false)
-        case ir.Call() | ir.BuiltinCall() | ir.Construct():
-            return e.args
-        case ir.Convert():
-            return (e.operand,)
-    return ()
+    return (_CHILDREN.get(e.__class__) or _lookup(_CHILDREN, e.__class__))(e)
 
 
 def expressions(e: ir.Expr) -> Iterator[ir.Expr]:
@@ -48,21 +59,18 @@ def statements(body: list[ir.Stmt]) -> Iterator[ir.Stmt]:
             stack.extend(reversed(s.body))
 
 
+_STATEMENT_EXPRESSIONS: dict[type, Callable[[ir.Stmt], tuple[ir.Expr, ...]]] = {
+    ir.Declare: lambda s: (s.value,) if s.value is not None else (),
+    ir.Assign: lambda s: (s.target, s.value),
+    ir.If: lambda s: (s.cond,),
+    ir.While: lambda s: (s.cond,),
+    ir.ForRange: lambda s: (s.start, s.stop),
+    ir.Return: lambda s: (s.value,) if s.value is not None else (),
+}
+
+
 def statement_expressions(s: ir.Stmt) -> tuple[ir.Expr, ...]:
-    match s:
-        case ir.Declare():
-            return (s.value,) if s.value is not None else ()
-        case ir.Assign():
-            return (s.target, s.value)
-        case ir.If():
-            return (s.cond,)
-        case ir.While():
-            return (s.cond,)
-        case ir.ForRange():
-            return (s.start, s.stop)
-        case ir.Return():
-            return (s.value,) if s.value is not None else ()
-    return ()
+    return (_STATEMENT_EXPRESSIONS.get(s.__class__) or _lookup(_STATEMENT_EXPRESSIONS, s.__class__))(s)
 
 
 def body_expressions(body: list[ir.Stmt]) -> Iterator[ir.Expr]:
