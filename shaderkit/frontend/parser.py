@@ -10,15 +10,17 @@ from __future__ import annotations
 import ast as pyast
 import os
 import threading
-from collections.abc import Iterator
-from functools import cache
+from collections.abc import Callable, Iterable, Iterator
+from functools import cache, partial
+from operator import itemgetter
 from pathlib import Path
 
 from lark import Lark, Token
 from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput, UnexpectedToken
 from lark.indenter import DedentError, PythonIndenter
-from lark.parse_tree_builder import ExpandSingleChild
+from lark.parse_tree_builder import ChildFilterLALR, ChildFilterLALR_NoPlaceholders, ExpandSingleChild
 from lark.parsers.lalr_analysis import Shift
+from lark.tree import Tree
 
 from shaderkit.diagnostics import Diagnostic, ShaderkitError, Span
 from shaderkit.frontend import ast
@@ -129,6 +131,66 @@ def _parser() -> Lark:
         return Lark.open(str(GRAMMAR_PATH), **OPTIONS, **runtime)
 
 
+def _direct(callback: Callable) -> Callable:
+    """lark's callback for a rule as one call: the child filter's loop over the children it
+    keeps becomes an `itemgetter`, and a `_rule`'s Tree (lark's generated repetitions such as
+    `__suite_plus_15`, only ever spliced into the rule that uses them) its list of children.
+    The same children reach the same `_Builder` methods. KeyError where lark built something else."""
+    kind = type(callback)
+    if kind is ChildFilterLALR_NoPlaceholders:
+        picks, trailing = [(i, expand, 0) for i, expand in callback.to_include], 0
+    elif kind is ChildFilterLALR:
+        picks, trailing = list(callback.to_include), callback.append_none
+    else:
+        return _builder(callback)
+    build = _builder(callback.node_builder)
+    if trailing or any(expand or nones for _, expand, nones in picks):
+        if not trailing and len(picks) == 2 and picks[0] == (0, True, 0) and not any(picks[1][1:]):
+            last = picks[1][0]
+
+            def append(c: list) -> object:  # a left-recursive repetition: `items item`
+                items = c[0]
+                items.append(c[last])
+                return build(items)
+            return append
+
+        def filtered(c: list) -> object:
+            out: list = []
+            for i, expand, nones in picks:
+                if nones:
+                    out += [None] * nones
+                if not expand:
+                    out.append(c[i])
+                elif out:
+                    out += c[i]
+                else:  # (lark's filter does the same: the spliced list is the child's own)
+                    out = c[i]
+            if trailing:
+                out += [None] * trailing
+            return build(out)
+        return filtered
+    if not picks:
+        return lambda c: build([])
+    if len(picks) == 1:
+        only = picks[0][0]
+        return lambda c: build([c[only]])
+    get = itemgetter(*(i for i, _, _ in picks))
+    return lambda c: build([*get(c)])
+
+
+def _spliced(children: list) -> list:
+    return children
+
+
+def _builder(f: Callable) -> Callable:
+    if isinstance(f, partial) and f.func is Tree and f.args and str(f.args[0]).startswith("_"):
+        return _spliced  # a `_rule`: its children, to splice into the rule that uses it
+    nested = getattr(f, "node_builder", None)
+    if isinstance(nested, partial) and nested.func is Tree and str(nested.args[0]).startswith("_"):
+        raise KeyError("a `_rule` built through a wrapper this loop doesn't know")
+    return f
+
+
 class _Table:
     """lark's LALR table for the grammar, in the form one loop reads fastest: per state, a
     terminal or rule name maps to the state to shift to (an int) or to a reduction
@@ -153,11 +215,13 @@ class _Table:
                     size, callback = len(arg.expansion), inner.callbacks[arg]
                     if size == 1 and type(callback) is ExpandSingleChild:
                         callback = None  # a `?rule` with one child hands it up: no call at all
+                    else:
+                        callback = _direct(callback)
                     r = reductions[id(arg)] = (size, arg.origin.name, callback)
                 row[term] = r
             self.states[state] = row
 
-    def parse(self, tokens: Iterator[Token]):
+    def parse(self, tokens: Iterable[Token]):
         """lark's LALR loop (`lalr_parser_state.feed_token`) over our table, with the same
         results; `tokens` ends with `$END`."""
         states, end = self.states, self.end
@@ -189,7 +253,9 @@ class _Table:
                     return value_stack[-1]
         raise AssertionError("the token stream ended without `$END`")
 
-    def _unexpected(self, state: int, tok: Token) -> UnexpectedToken:
+    def _unexpected(self, state: int, tok: Token) -> Exception:
+        if isinstance(tok, _LexerError):
+            return tok.error
         return UnexpectedToken(tok, {s for s in self.states[state] if s.isupper()})
 
 
@@ -212,12 +278,29 @@ def _tokens(lexer: Lexer, src: str) -> Iterator[Token]:
     return tokens
 
 
+class _LexerError:
+    """Where the lexer stopped: the parser raises `error` when it reaches this place, after the
+    tokens before it, as it would have pulling tokens from the lexer one by one."""
+
+    type = "<lexer error>"  # in no state's row
+
+    def __init__(self, error: Exception):
+        self.error = error
+
+
 def _parse(src: str):
     fast = _fast()
     if fast is None:
         return _parser().parse(src)
     lexer, table = fast
-    return table.parse(_tokens(lexer, src))
+    # All tokens first, then the parse: 1 ms faster for 150 lines than the parser pulling each
+    # token from the lexer's generator (measured; two deep loops interleaved run slower)
+    tokens: list = []
+    try:
+        tokens.extend(_tokens(lexer, src))
+    except (UnexpectedCharacters, DedentError, TooDeep) as e:
+        tokens.append(_LexerError(e))
+    return table.parse(tokens)
 
 
 def _tok_span(path: str, t: Token) -> Span:
