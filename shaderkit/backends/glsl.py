@@ -17,7 +17,7 @@ from functools import cache
 from typing import TypeVar
 
 from shaderkit.backends.common import Emitted, Writer, shortest_float32
-from shaderkit.diagnostics import NO_SPAN, Diagnostic, ShaderkitError, Span
+from shaderkit.diagnostics import Diagnostic, ShaderkitError, Span
 from shaderkit.ir import nodes as ir
 from shaderkit.ir.layout import layout
 from shaderkit.ir.types import (
@@ -208,7 +208,7 @@ def _assign(names: Iterable[str], reserved: Collection[str], taken: set[str]) ->
 
 
 def _span(s: Span | None) -> Span | None:
-    return None if s is None or s == NO_SPAN or s.line <= 0 else s
+    return None if s is None or s.line <= 0 else s  # (NO_SPAN's line is 0)
 
 
 def _local_names(params: Iterable[str], body: list[ir.Stmt]) -> list[str]:
@@ -279,6 +279,8 @@ def _reach(program: ir.Program, entry: ir.EntryPoint) -> _Reach:
     helpers: set[tuple[str, Type]] = set()
 
     def use(t: Type) -> None:
+        if not isinstance(t, StructType) or t.name in used:  # (called for every expression)
+            return
         found: list[StructType] = []
         _collect_struct(t, set(used), found)
         for s in found:

@@ -79,7 +79,7 @@ from shaderkit.ir.types import (
     VoidType,
     width,
 )
-from shaderkit.ir.walk import statements
+from shaderkit.ir.walk import expressions, statements
 from shaderkit.targets import load_table
 
 __all__ = ["emit_wgsl", "wgsl_interface_names", "wgsl_name_is_free", "wgsl_type"]
@@ -256,27 +256,7 @@ def _is_simple(e: Expr) -> bool:
 
 def _locals_in(e: Expr) -> Iterator[str]:
     """Every Local name read by `e`."""
-    if isinstance(e, Local):
-        yield e.name
-    elif isinstance(e, (FieldAccess, Swizzle)):
-        yield from _locals_in(e.base)
-    elif isinstance(e, Index):
-        yield from _locals_in(e.base)
-        yield from _locals_in(e.index)
-    elif isinstance(e, Unary):
-        yield from _locals_in(e.operand)
-    elif isinstance(e, Binary):
-        yield from _locals_in(e.left)
-        yield from _locals_in(e.right)
-    elif isinstance(e, Select):
-        yield from _locals_in(e.cond)
-        yield from _locals_in(e.if_true)
-        yield from _locals_in(e.if_false)
-    elif isinstance(e, (Call, BuiltinCall, Construct)):
-        for a in e.args:
-            yield from _locals_in(a)
-    elif isinstance(e, Convert):
-        yield from _locals_in(e.operand)
+    return (x.name for x in expressions(e) if isinstance(x, Local))
 
 
 def _lvalue_root(t: Expr) -> str | None:
