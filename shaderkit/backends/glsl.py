@@ -760,7 +760,8 @@ class _GlslWriter:
         prof = self.d.profile
         for name in self.e.uniforms:
             b = self.p.uniform_block(name)
-            offsets, _ = layout([f.type for f in b.fields], "std140")
+            offsets, _ = _per_program(self.p, ("std140", b.name),
+                                      lambda b=b: layout([f.type for f in b.fields], "std140"))
             if offsets != [f.std140_offset for f in b.fields]:
                 raise ValueError(f"uniform block {b.name}: IR std140 offsets disagree with GLSL's std140")
             qual = f"std140, set = 0, binding = {b.binding}" if prof.binding_layout else "std140"

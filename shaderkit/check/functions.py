@@ -8,6 +8,8 @@ checked once per *specialisation*: the textures and uniform blocks bound to its 
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 from shaderkit.check import fold as F
 from shaderkit.check.builtins import BUILTINS, TEXTURE_DEFAULTS, ResolveError, resolve
 from shaderkit.check.symbols import (
@@ -124,8 +126,18 @@ class ExprContext:
             return None
 
     def check(self, e: ast.Expr) -> ir.Expr:
-        method = getattr(self, "x_" + type(e).__name__)
-        return method(e)
+        # the `x_<Node>` method for the node's class, looked up once per checker class
+        table = self._methods
+        method = table.get(e.__class__)
+        if method is None:
+            method = table[e.__class__] = getattr(type(self), "x_" + type(e).__name__)
+        return method(self, e)
+
+    def __init_subclass__(cls, **kw):
+        super().__init_subclass__(**kw)
+        cls._methods = {}
+
+    _methods: dict[type, Callable] = {}
 
     def coerce(self, v: ir.Expr, want: Type, span: Span, what: str = "value") -> ir.Expr | None:
         try:
@@ -803,26 +815,23 @@ class _Scan:
             self.block(s.body, (*path, (i, "body")))
 
 
+_AST_CHILDREN = {  # by the node's class: this runs for every name and operator of every function
+    ast.Attribute: lambda e: [e.value],
+    ast.Subscript: lambda e: [e.value, e.index],
+    ast.Call: lambda e: [*e.args, *[k.value for k in e.keywords]],  # the callee is a global name
+    ast.BinOp: lambda e: [e.left, e.right],
+    ast.UnaryOp: lambda e: [e.operand],
+    ast.BoolOp: lambda e: list(e.values),
+    ast.Compare: lambda e: [e.left, *e.comparators],
+    ast.IfExp: lambda e: [e.test, e.body, e.orelse],
+    ast.Tuple: lambda e: list(e.elts),
+    ast.List: lambda e: list(e.elts),
+}
+
+
 def _children(e) -> list:
-    if isinstance(e, ast.Attribute):
-        return [e.value]
-    if isinstance(e, ast.Subscript):
-        return [e.value, e.index]
-    if isinstance(e, ast.Call):
-        return [*e.args, *[k.value for k in e.keywords]]  # the callee is a global name
-    if isinstance(e, ast.BinOp):
-        return [e.left, e.right]
-    if isinstance(e, ast.UnaryOp):
-        return [e.operand]
-    if isinstance(e, ast.BoolOp):
-        return list(e.values)
-    if isinstance(e, ast.Compare):
-        return [e.left, *e.comparators]
-    if isinstance(e, ast.IfExp):
-        return [e.test, e.body, e.orelse]
-    if isinstance(e, (ast.Tuple, ast.List)):
-        return list(e.elts)
-    return []
+    f = _AST_CHILDREN.get(e.__class__)
+    return f(e) if f is not None else []
 
 
 def _common_prefix(paths: list[tuple]) -> tuple:

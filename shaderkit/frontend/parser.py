@@ -349,21 +349,47 @@ _PRECEDENCE = {"|": 1, "^": 2, "&": 3, "<<": 4, ">>": 4, "+": 5, "-": 5,
                "*": 6, "/": 6, "//": 6, "%": 6, "@": 6}
 
 
-def _edge(c, last: bool = False):
-    """The first (or `last`) positioned thing in `c`: a token, a span, a node with a span, or a list."""
-    if isinstance(c, Token):
-        return c if c.line is not None else None
-    if isinstance(c, Span):
-        return c
+def _start(c) -> tuple[int, int] | None:
+    """Where the first positioned thing in `c` starts: a token, a node with a span, a span, or a list."""
+    if c.__class__ is Token:
+        return (c.line, c.column) if c.line is not None else None
     span = getattr(c, "span", None)
-    if isinstance(span, Span):
-        return span
+    if span.__class__ is Span:
+        return span.line, span.col
+    if c.__class__ is Span:
+        return c.line, c.col
     if isinstance(c, (list, tuple)):
-        for x in reversed(c) if last else c:
-            r = _edge(x, last)
+        for x in c:
+            r = _start(x)
             if r is not None:
                 return r
+    elif isinstance(c, Token) and c.line is not None:
+        return c.line, c.column
     return None
+
+
+def _end(c) -> tuple[int, int] | None:
+    """Where the last positioned thing in `c` ends."""
+    if c.__class__ is Token:
+        return _token_end(c) if c.line is not None else None
+    span = getattr(c, "span", None)
+    if span.__class__ is Span:
+        return span.end_line, span.end_col
+    if c.__class__ is Span:
+        return c.end_line, c.end_col
+    if isinstance(c, (list, tuple)):
+        for x in reversed(c):
+            r = _end(x)
+            if r is not None:
+                return r
+    elif isinstance(c, Token) and c.line is not None:
+        return _token_end(c)
+    return None
+
+
+def _token_end(t: Token) -> tuple[int, int]:
+    return (t.end_line if t.end_line is not None else t.line,
+            t.end_column if t.end_column is not None else t.column + len(t))
 
 
 class _Builder:
@@ -378,27 +404,18 @@ class _Builder:
 
         (lark's propagate_positions would do this for every rule, inlined ones included, and
         triples the parse time; rules whose span starts with a keyword keep it with `!`.)"""
-        first = None
+        start = end = None
         for c in children:
-            first = _edge(c)
-            if first is not None:
+            start = _start(c)
+            if start is not None:
                 break
-        if first is None:
+        if start is None:
             return Span(self.path, 1, 1, 1, 1)
         for c in reversed(children):
-            last = _edge(c, last=True)
-            if last is not None:
+            end = _end(c)
+            if end is not None:
                 break
-        if isinstance(first, Token):
-            line, col = first.line, first.column
-        else:
-            line, col = first.line, first.col
-        if isinstance(last, Token):
-            end_line = last.end_line if last.end_line is not None else last.line
-            end_col = last.end_column if last.end_column is not None else last.column + len(last)
-        else:
-            end_line, end_col = last.end_line, last.end_col
-        return Span(self.path, line, col, end_line, end_col)
+        return Span(self.path, start[0], start[1], end[0], end[1])
 
     # ---- module and statements ----
     def file_input(self, children):

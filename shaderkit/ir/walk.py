@@ -40,10 +40,13 @@ def children(e: ir.Expr) -> tuple[ir.Expr, ...]:
 def expressions(e: ir.Expr) -> Iterator[ir.Expr]:
     """`e` and everything under it, in source order (pre-order, left to right)."""
     stack = [e]
+    pop, push, table = stack.pop, stack.extend, _CHILDREN
     while stack:
-        x = stack.pop()
+        x = pop()
         yield x
-        stack.extend(reversed(children(x)))
+        kids = (table.get(x.__class__) or _lookup(table, x.__class__))(x)
+        if kids:  # (most nodes are leaves)
+            push(reversed(kids))
 
 
 def statements(body: list[ir.Stmt]) -> Iterator[ir.Stmt]:
