@@ -57,30 +57,32 @@ class Lexer:
                         if s.pattern.flags <= r.pattern.flags:
                             embedded.add(s.name)
         scanned = [t for t in terminals if t.name not in embedded]
-        self._ignore = frozenset(conf.ignore)
+        self._ignore = ignore = frozenset(conf.ignore)
         # Blanks between tokens are skipped with the token before them (one match, not two),
         # where the grammar ignores a run of blanks and no other terminal starts with one.
-        blank = ""
-        for t in scanned:
-            rx = re.compile(t.pattern.to_regexp())
-            if t.name in self._ignore and rx.fullmatch(" \t\f") and not (rx.match("\n") or rx.match("x")):
-                blank = f"(?:{t.pattern.to_regexp()})?"
-        if blank and any(re.match(t.pattern.to_regexp(), c) and t.name not in self._ignore
-                         for t in scanned for c in " \t\f"):
-            blank = ""
-        # Each alternative is the terminal's pattern, then an empty group (the last group closed:
-        # `lastindex` names the terminal, and where it is the token ends), then the blanks after
-        # it. With the group at the start, as lark writes it, `re` enters every alternative to
-        # fail it; a pattern that starts with a literal or a set is skipped on its first character.
-        self._match = re.compile(
-            "|".join(f"(?:{t.pattern.to_regexp()})()" + (blank if t.name not in self._ignore else "")
-                     for t in scanned)).match
-        self._types: list[str | None] = [None]
-        for t in scanned:
-            self._types += [None] * re.compile(t.pattern.to_regexp()).groups + [t.name]
+        blank_name = next((t.name for t in scanned if t.name in ignore and _is_blanks(t.pattern.to_regexp())), None)
+        blank = f"(?:{conf.terminals_by_name[blank_name].pattern.to_regexp()})?" if blank_name else ""
+
+        # Each alternative is the terminal's pattern, then an empty group named after it (the last
+        # group closed: `lastindex` is the terminal, and where the group is the token ends), then
+        # the blanks after it. With the group around the pattern, as lark writes it, `re` enters
+        # every alternative to fail it; one that starts with a literal or a set is skipped on its
+        # first character.
+        def scanner(blank: str) -> re.Pattern:
+            return re.compile("|".join(f"(?:{t.pattern.to_regexp()})(?P<{t.name}>)"
+                                       + (blank if t.name not in ignore else "") for t in scanned))
+
+        rx = scanner(blank)
+        if blank and any((m := rx.match(c + "x")) is None or m.lastgroup != blank_name for c in " \t\f"):
+            rx = scanner("")  # another terminal starts with a blank: blanks are tokens of their own
+        self._match = rx.match
+        self._types: list[str | None] = [None] * (rx.groups + 1)
+        for name, index in rx.groupindex.items():
+            self._types[index] = name
         self._keywords = keywords
-        self._allowed = {t.name for t in scanned} - self._ignore
+        self._allowed = {t.name for t in scanned} - ignore
         self._max_nesting = max_nesting
+
 
     def tokens(self, text: str) -> Iterator[Token]:
         match, types, keywords, ignore = self._match, self._types, self._keywords, self._ignore
@@ -153,3 +155,8 @@ class Lexer:
         # what lark's parser appends: the end, at the last token it was given, or (as lark does
         # for a last token whose text is empty, a dedent) at the start of the file
         yield Token.new_borrow_pos("$END", "", shown) if shown else Token("$END", "", 0, 1, 1)
+
+
+def _is_blanks(pattern: str) -> bool:
+    rx = re.compile(pattern)
+    return bool(rx.fullmatch(" \t\f")) and not (rx.match("\n") or rx.match("x"))
