@@ -81,10 +81,24 @@ def main() -> None:
         parser._MODULE_CACHE.clear()
         parser.parse_module(text, str(EFFECT))
 
+    modules = load_modules(text, str(EFFECT))
+    program = check_program(modules)
+
+    def check_only() -> None:
+        check_program(modules)
+
+    def emit_only() -> None:  # (a fresh program: emitters keep per-program analyses on it)
+        p = check_program(modules)
+        for t in TARGETS:
+            emit_target(p, t)
+
     compile_all()  # warm up imports, the grammar and the caches
     warm = median_ms(compile_all, args.runs)
     uncached = median_ms(compile_all_uncached, args.runs)
     parse = median_ms(parse_only, args.runs)
+    check = median_ms(check_only, args.runs)
+    emit = median_ms(emit_only, args.runs) - check
+    assert program.entry_points
 
     exe = Path(sys.executable).parent / "shaderkit"
     with tempfile.TemporaryDirectory() as out, tempfile.TemporaryDirectory() as pyc:
@@ -103,6 +117,8 @@ def main() -> None:
     print(f"{'warm compile, 4 targets, parse included':<50} {uncached:>8.1f}ms {'':>9} {'< 15 ms':>10}")
     print(f"{'  warm compile, 4 targets, parsed module cached':<50} {warm:>8.1f}ms")
     print(f"{'  baseline: parse alone':<50} {parse:>8.1f}ms")
+    print(f"{'  check alone (text parsed)':<50} {check:>8.1f}ms")
+    print(f"{'  four emitters (check subtracted)':<50} {emit:>8.1f}ms")
     print(f"{'cold `shaderkit compile --target all`':<50} {cold:>8.1f}ms {cold_cpu:>7.1f}ms {'< 400 ms':>10}")
     print(f"{'  the same without bytecode caching':<50} {src:>8.1f}ms {src_cpu:>7.1f}ms")
     print(f"{'  baseline: `python -c pass`':<50} {py:>8.1f}ms {py_cpu:>7.1f}ms")
