@@ -91,7 +91,7 @@ def _create_fn(name, args, body, *, globals=None, locals=None, return_type=datac
         locals["_return_type"] = return_type
         return_annotation = "->_return_type"
     args = ",".join(args)
-    if name == "__init__" and _FAST_FROZEN_INIT.active:
+    if name == "__init__" and getattr(_FAST_FROZEN_INIT, "active", False):
         body = [_dict_store(b) for b in body]
     body = "\n".join(f"  {b}" for b in body)
     txt = f" def {name}({args}){return_annotation}:\n{body}"
@@ -113,8 +113,7 @@ def _create_fn(name, args, body, *, globals=None, locals=None, return_type=datac
 # Where the instance keeps its fields in `__dict__` (no `__slots__`), storing into the dict is
 # the same effect: the IR, the syntax tree and spans are built thousands of times a compile.
 _FROZEN_STORE = re.compile(r"^__dataclass_builtins_object__\.__setattr__\(self,('[A-Za-z_][A-Za-z_0-9]*'),(.*)\)$")
-_FAST_FROZEN_INIT = threading.local()
-_FAST_FROZEN_INIT.active = False
+_FAST_FROZEN_INIT = threading.local()  # set for our own class only (another thread may build one)
 
 
 def _dict_store(line: str) -> str:
@@ -131,7 +130,7 @@ def dataclass(cls=None, /, **kwargs):
         with _LOCK:
             dataclasses._create_fn = _create_fn
             _FAST_FROZEN_INIT.active = (kwargs.get("frozen", False) and not kwargs.get("slots", False)
-                                        and "__slots__" not in c.__dict__)
+                                        and not any("__slots__" in k.__dict__ for k in c.__mro__[:-1]))
             try:
                 return dataclasses.dataclass(c, **kwargs)
             finally:

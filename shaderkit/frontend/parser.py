@@ -267,7 +267,7 @@ def _fast() -> tuple[Lexer, _Table] | None:
     lark = _parser()
     try:
         return Lexer(lark.lexer_conf, MAX_NESTING), _Table(lark)
-    except (AttributeError, KeyError, LexerUnsupported):
+    except (AttributeError, KeyError, TypeError, LexerUnsupported):
         return None
 
 
