@@ -54,7 +54,7 @@ def write_atomically(files: dict[Path, str]) -> None:
     from shaderkit import files as atomic
 
     for path, text in files.items():
-        atomic.write_atomically(path, text)
+        atomic.write_atomically(path, text, public=True)  # outputs other users and tools read
 
 
 # ---- compile --------------------------------------------------------------------------------
@@ -231,6 +231,10 @@ def main(argv: list[str] | None = None) -> int:
         return 1
     except KeyboardInterrupt:
         return 130
+    except BrokenPipeError:  # `shaderkit compile --json ... | head`: the reader left, as with any tool
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())  # (Python would report the pipe again at exit)
+        return 141  # 128 + SIGPIPE, what a shell reports for a tool the pipe stopped
     except Exception as e:  # a shaderkit bug: say so, without burying the user in a traceback
         if os.environ.get("SHADERKIT_DEBUG"):
             raise
