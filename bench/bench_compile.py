@@ -25,21 +25,14 @@ import tempfile
 import time
 from pathlib import Path
 
+from timing import median_ms  # bench/timing.py (this script's folder is on the path)
+
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
 # Measure this checkout, not whichever tree the venv's editable install points at.
 sys.path.insert(0, str(ROOT))
 EFFECT = HERE / "effects" / "lit_parallax150.py"
 TARGETS = ("glsl330", "glsl450", "gles300", "wgsl")
-
-
-def median_ms(fn, runs: int) -> float:
-    times = []
-    for _ in range(runs):
-        t = time.perf_counter()
-        fn()
-        times.append((time.perf_counter() - t) * 1000)
-    return statistics.median(times)
 
 
 def median_child_ms(cmd: list[str], runs: int, env: dict[str, str]) -> tuple[float, float]:
