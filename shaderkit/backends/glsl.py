@@ -502,41 +502,44 @@ class _BodyWriter:
         return self.text(e)
 
     def expr(self, e: ir.Expr) -> tuple[str, int]:
-        match e:
-            case ir.Literal():
-                return _literal(e)
-            case ir.Local() | ir.StageInput():
-                return self.locals[e.name], PRIMARY
-            case ir.UniformRef():
-                return self.g.instances[e.block], PRIMARY
-            case ir.TextureRef():
-                return self.g.textures[e.name], PRIMARY
-            case ir.FieldAccess():
-                base_t = e.base.type
-                assert isinstance(base_t, StructType), f"field access on {base_t}"
-                return f"{self.operand(e.base, PRIMARY)}.{self.g.fields[base_t.name][e.field]}", PRIMARY
-            case ir.Swizzle():
-                comps = "".join(_COMPONENTS[i] for i in e.components)
-                return f"{self.operand(e.base, PRIMARY)}.{comps}", PRIMARY
-            case ir.Index():
-                return self.index(e)
-            case ir.Unary():
-                return self.unary(e)
-            case ir.Binary():
-                return self.binary(e)
-            case ir.Select():
-                cond = self.operand(e.cond, TERNARY + 1)
-                a = self.operand(e.if_true, TERNARY + 1)  # `c ? (d ? x : y) : z` reads better
-                b = self.operand(e.if_false, TERNARY)
-                return f"{cond} ? {a} : {b}", TERNARY
-            case ir.Call():
-                return self.call(self.g.functions[e.function], map(self.text, e.args)), PRIMARY
-            case ir.BuiltinCall():
-                return self.builtin(e), PRIMARY
-            case ir.Construct() | ir.Convert():
-                args = e.args if isinstance(e, ir.Construct) else (e.operand,)
-                return self.call(self.type(e.type), map(self.text, args)), PRIMARY
-        raise TypeError(f"not an IR expression: {e!r}")
+        """`e`'s text and precedence, by the writer for its class (a table, not a chain of
+        isinstance checks: this runs for every node of every function)."""
+        write = _EXPR_WRITERS.get(e.__class__) or _expr_writer(e.__class__)
+        return write(self, e)
+
+    def _leaf_local(self, e: ir.Local | ir.StageInput) -> tuple[str, int]:
+        return self.locals[e.name], PRIMARY
+
+    def _leaf_uniform(self, e: ir.UniformRef) -> tuple[str, int]:
+        return self.g.instances[e.block], PRIMARY
+
+    def _leaf_texture(self, e: ir.TextureRef) -> tuple[str, int]:
+        return self.g.textures[e.name], PRIMARY
+
+    def field(self, e: ir.FieldAccess) -> tuple[str, int]:
+        base_t = e.base.type
+        assert isinstance(base_t, StructType), f"field access on {base_t}"
+        return f"{self.operand(e.base, PRIMARY)}.{self.g.fields[base_t.name][e.field]}", PRIMARY
+
+    def swizzle(self, e: ir.Swizzle) -> tuple[str, int]:
+        comps = "".join(_COMPONENTS[i] for i in e.components)
+        return f"{self.operand(e.base, PRIMARY)}.{comps}", PRIMARY
+
+    def select(self, e: ir.Select) -> tuple[str, int]:
+        cond = self.operand(e.cond, TERNARY + 1)
+        a = self.operand(e.if_true, TERNARY + 1)  # `c ? (d ? x : y) : z` reads better
+        b = self.operand(e.if_false, TERNARY)
+        return f"{cond} ? {a} : {b}", TERNARY
+
+    def helper_call(self, e: ir.Call) -> tuple[str, int]:
+        return self.call(self.g.functions[e.function], map(self.text, e.args)), PRIMARY
+
+    def builtin_call(self, e: ir.BuiltinCall) -> tuple[str, int]:
+        return self.builtin(e), PRIMARY
+
+    def construct(self, e: ir.Construct | ir.Convert) -> tuple[str, int]:
+        args = e.args if isinstance(e, ir.Construct) else (e.operand,)
+        return self.call(self.type(e.type), map(self.text, args)), PRIMARY
 
     def index(self, e: ir.Index) -> tuple[str, int]:
         """`v[i]`, never as an index of a swizzle: Mesa (22.3 llvmpipe) drops the swizzle of
@@ -692,6 +695,34 @@ class _BodyWriter:
 
 # ---------------------------------------------------------------------------------------------
 # The file
+
+
+_EXPR_WRITERS: dict[type, Callable[[_BodyWriter, ir.Expr], tuple[str, int]]] = {
+    ir.Literal: lambda w, e: _literal(e),
+    ir.Local: _BodyWriter._leaf_local,
+    ir.StageInput: _BodyWriter._leaf_local,
+    ir.UniformRef: _BodyWriter._leaf_uniform,
+    ir.TextureRef: _BodyWriter._leaf_texture,
+    ir.FieldAccess: _BodyWriter.field,
+    ir.Swizzle: _BodyWriter.swizzle,
+    ir.Index: _BodyWriter.index,
+    ir.Unary: _BodyWriter.unary,
+    ir.Binary: _BodyWriter.binary,
+    ir.Select: _BodyWriter.select,
+    ir.Call: _BodyWriter.helper_call,
+    ir.BuiltinCall: _BodyWriter.builtin_call,
+    ir.Construct: _BodyWriter.construct,
+    ir.Convert: _BodyWriter.construct,
+}
+
+
+def _expr_writer(cls: type) -> Callable[[_BodyWriter, ir.Expr], tuple[str, int]]:
+    """The writer of a subclass of an IR node (found along its bases, then kept)."""
+    for base in cls.__mro__:
+        if base in _EXPR_WRITERS:
+            _EXPR_WRITERS[cls] = _EXPR_WRITERS[base]
+            return _EXPR_WRITERS[cls]
+    raise TypeError(f"not an IR expression: {cls.__name__}")
 
 
 @dataclass
