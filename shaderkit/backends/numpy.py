@@ -23,6 +23,7 @@ from typing import Any
 import numpy as np
 
 from shaderkit.backends.common import Emitted, Writer
+from shaderkit.backends.numpy_opt import TabledFor, Tabulate, optimise
 from shaderkit.diagnostics import Diagnostic, ShaderkitError, Span
 from shaderkit.ir import nodes as ir
 from shaderkit.ir.types import (
@@ -54,16 +55,18 @@ _RGBA = "rgba"
 _MAX_DEPTH = 64  # deepest expression written inline (see `_FunctionWriter.expr`)
 
 
-def emit_numpy(program: ir.Program) -> Emitted:
+def emit_numpy(program: ir.Program, hoist: bool = True) -> Emitted:
     """The NumPy module for `program`: importable on its own (it imports numpy and
     `shaderkit.runtime.npshader`), with one function per helper and per entry point, a
-    `<entry>_body` function holding each entry's code, and an `ENTRY_POINTS` table."""
+    `<entry>_body` function holding each entry's code, and an `ENTRY_POINTS` table.
+    `hoist`: inline small helpers called in loops and move loop invariants out of loops
+    (`numpy_opt`; the values are bit for bit the same either way)."""
     # Expressions are trees the writer walks recursively; a long operator chain (the front
     # end accepts 2000 operands) is that deep, as the compiler's own walk is.
     old = sys.getrecursionlimit()
     sys.setrecursionlimit(max(old, 20000))
     try:
-        return _ModuleWriter(program).emit()
+        return _ModuleWriter(optimise(program) if hoist else program).emit()
     finally:
         sys.setrecursionlimit(old)
 
@@ -132,6 +135,16 @@ def _scalarise_splats(args: tuple[Any, ...], result: Type) -> tuple[Any, ...]:
     if not any(splats) or not any(s is None and a.type == result for s, a in zip(splats, args, strict=True)):
         return args
     return tuple(a if s is None else s for s, a in zip(splats, args, strict=True))
+
+
+def _scalar_pair(e: Any) -> bool:
+    """`vec2(x, y)` of two scalars."""
+    return (
+        isinstance(e, ir.Construct)
+        and isinstance(e.type, Vector)
+        and len(e.args) == 2
+        and all(isinstance(a.type, Scalar) for a in e.args)
+    )
 
 
 def _program_structs(p: ir.Program) -> list[StructType]:
@@ -649,6 +662,7 @@ class _FunctionWriter:
         self.scopes: list[dict[str, str]] = [{}]
         self.decl_py: dict[int, str] = {}
         self.hoisted: dict[str, Type] = {}  # pyname -> type, zero-initialised at the top
+        self.tables: dict[str, tuple[str, str, list[str]]] = {}  # Tabulate.table -> (list, loop var, names)
         self.is_helper = entry is None
         self.discard_entry = (
             entry is not None
@@ -710,6 +724,8 @@ class _FunctionWriter:
                 elif isinstance(s, ir.If):
                     block(s.then)
                     block(s.orelse)
+                elif isinstance(s, TabledFor) and s.source is not None:
+                    block(s.body, {s.var} | set(s.source.names))
                 elif isinstance(s, ir.ForRange):
                     block(s.body, {s.var})
                 elif isinstance(s, ir.While):
@@ -858,6 +874,10 @@ class _FunctionWriter:
             return self.stmt_assign(s, ctx)
         if isinstance(s, ir.If):
             return self.stmt_if(s, ctx)
+        if isinstance(s, Tabulate):
+            return self.stmt_tabulate(s, ctx)
+        if isinstance(s, TabledFor):
+            return self.stmt_tabled_for(s, ctx)
         if isinstance(s, ir.ForRange):
             return self.stmt_for(s, ctx)
         if isinstance(s, ir.While):
@@ -1076,6 +1096,48 @@ class _FunctionWriter:
             return self.masked_loop(s.body, ctx, k, base, head, test, tail, outer_level, extra_w, extra_r)
         finally:
             self.scopes.pop()
+
+    def stmt_tabulate(self, s: Tabulate, ctx: _Ctx) -> _Ctx:
+        """The values an outer loop would recompute, once per iteration of this inner loop's
+        range, kept in a list (`numpy_opt.Tabulate`)."""
+        table = self._new_local(s.table)
+        self.scopes.append({})
+        try:
+            var = self._loop_var(s.var)
+            start, _ = self.expr(s.start, ctx, bare=True)
+            stop, _ = self.expr(s.stop, ctx, bare=True)
+            self.emit(f"{table} = []  # hoisted: the same in every iteration of the loop below")
+            self.emit(f"for {var} in sk.irange({start}, {stop}, {s.step}):")
+            self.depth += 1
+            self.scopes.append({})
+            sub = replace(ctx, loop=_Loop(self.new_id(), False), loop_uniform=True)
+            self.block(s.body, sub)
+            names = [self.scopes[-1].get(n) or self.lookup(n) for n in s.names]
+            self.scopes.pop()
+            self.emit(f"{table}.append({_tuple_text(names)})")
+            self.depth -= 1
+            self.tables[s.table] = (table, var, names)
+        finally:
+            self.scopes.pop()
+        return ctx
+
+    def stmt_tabled_for(self, s: TabledFor, ctx: _Ctx) -> _Ctx:
+        """A loop whose hoisted values come from its table, one tuple per iteration."""
+        if s.source is None or s.source.table not in self.tables:
+            raise _Emit("a tabled loop without its table")
+        if not self.loop_is_python(self.uniform(s.start) and self.uniform(s.stop), s.body, ctx):
+            raise _Emit("a tabled loop must be lane-uniform")
+        table, var, names = self.tables[s.source.table]
+        self.scopes.append(dict(zip([s.var, *s.source.names], [var, *names], strict=True)))
+        try:
+            start, _ = self.expr(s.start, ctx, bare=True)
+            stop, _ = self.expr(s.stop, ctx, bare=True)
+            bound = f"({_tuple_items(names)},)" if len(names) == 1 else f"({_tuple_items(names)})"
+            self.emit(f"for {var}, {bound} in zip(sk.irange({start}, {stop}, {s.step}), {table}):")
+            self.body_block(s.body, replace(ctx, loop=_Loop(self.new_id(), False), loop_uniform=True))
+        finally:
+            self.scopes.pop()
+        return ctx
 
     def _loop_var(self, name: str) -> str:
         py = self._new_local(name)
@@ -1460,7 +1522,14 @@ class _FunctionWriter:
             call_args = _scalarise_splats(call_args, e.type)
         ufunc = spelling.startswith("np.") and any(not isinstance(a, ir.Literal) for a in call_args)
         lod_arg = 2 if e.name in ("sample_lod", "texel_fetch") else 1 if e.name == "texture_size" else -1
-        args = [self.expr_text(a, ctx, bare=ufunc or i == lod_arg) for i, a in enumerate(call_args)]
+        args = []
+        for i, a in enumerate(call_args):
+            if i == 1 and e.name == "sample_lod" and _scalar_pair(a):
+                # the coordinate's components as they are: the sampler computes each axis'
+                # texel indices once per array (an invariant x with a varying y reuses x's)
+                args.append(f"({self.expr_text(a.args[0], ctx)}, {self.expr_text(a.args[1], ctx)})")
+            else:
+                args.append(self.expr_text(a, ctx, bare=ufunc or i == lod_arg))
         if extra:
             args.append(extra)
         return f"{spelling}({', '.join(args)})"

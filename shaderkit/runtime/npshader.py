@@ -202,6 +202,24 @@ def select(cond: Any, a: Any, b: Any) -> Any:
         return a
     if not m.any():
         return b
+    if (
+        m.ndim == 1
+        and isinstance(a, np.ndarray)
+        and isinstance(b, np.ndarray)
+        and a.ndim >= 2
+        and a.shape == b.shape
+        and a.shape[0] == m.shape[0]
+        and a.dtype == b.dtype
+        and a.flags.c_contiguous
+        and b.flags.c_contiguous
+    ):
+        # One lane's components as one opaque item: `np.where` then copies whole rows with a
+        # 1-D mask (2-4x faster than broadcasting the mask over the components; the bytes
+        # copied are the same).
+        n = m.shape[0]
+        row = np.dtype((np.void, a.itemsize * (a.size // n)))
+        picked = np.where(m, a.reshape(n, -1).view(row).reshape(n), b.reshape(n, -1).view(row).reshape(n))
+        return picked.view(a.dtype).reshape(a.shape)
     return np.where(_expand_mask(m, max(np.ndim(a), np.ndim(b))), a, b)
 
 
@@ -780,42 +798,63 @@ def _lerp_taken(plane: np.ndarray, ia: np.ndarray, ib: np.ndarray, f: np.ndarray
     return a
 
 
+def _axis(u: np.ndarray, size: int, stride: int, filt: str, wrap: str, key: bool) -> tuple[Any, ...]:
+    """One axis of a sample: the wrapped texel indices times `stride` (a row's length for y)
+    and, for linear filtering, the next texel's and its weight: `(i0, i1, f)` (nearest:
+    `(i0,)`). The arrays are shared (cached) and must not be written. `key`: cache by `u`'s
+    identity, as `_lod_plan` does (arrays are never written in place once bound), so a
+    coordinate array read by several samples (an x that a loop over rows reuses) is
+    converted once."""
+    cache = _PLANS.get() if key else None
+    ck = ("axis", id(u), size, stride, filt, wrap)
+    if cache is not None:
+        hit = cache.get(ck)
+        if hit is not None and hit[0]() is u:
+            return hit[1]
+    if filt == "nearest":
+        i = _wrap_coord(np.floor(u * F32(size)).astype(np.intp), size, wrap)
+        if stride != 1:
+            i *= stride
+        out: tuple[Any, ...] = (i,)
+    else:
+        f = u * F32(size)
+        f -= F32(0.5)
+        x0 = np.floor(f)
+        f -= x0  # the weight of the next texel
+        i0 = x0.astype(np.intp)
+        del x0
+        i1 = _wrap_coord(i0 + 1, size, wrap)
+        i0 = _wrap_coord(i0, size, wrap)
+        if stride != 1:
+            i0 *= stride
+            i1 *= stride
+        out = (i0, i1, f)
+    if cache is not None:
+        try:
+            ref = weakref.ref(u, lambda _r, ck=ck, cache=cache: cache.pop(ck, None))
+        except TypeError:  # pragma: no cover - ndarrays take weak references
+            return out
+        cache[ck] = (ref, out)
+    return out
+
+
 def _filter_level(
-    data: _TextureData, k: int, u: np.ndarray, v: np.ndarray, filt: str, wrap: str, chans: tuple[int, ...]
+    data: _TextureData, k: int, u: np.ndarray, v: np.ndarray, filt: str, wrap: str, chans: tuple[int, ...],
+    key: tuple[bool, bool] = (False, False),
 ) -> np.ndarray:
-    """Level k sampled at (u, v) (1-D lane arrays): (L,) for one channel else (L, len(chans))."""
+    """Level k sampled at (u, v) (1-D lane arrays): (L,) for one channel else (L, len(chans)).
+    `key`: whether u's and v's axis work may be cached by their identity (`_axis`)."""
     h, w = data.level_shape(k)
     if filt == "nearest":
-        x = _wrap_coord(np.floor(u * F32(w)).astype(np.intp), w, wrap)
-        y = _wrap_coord(np.floor(v * F32(h)).astype(np.intp), h, wrap)
-        y *= w
-        y += x
-        return _take(data, k, y, chans)
-    fx = u * F32(w)
-    fx -= F32(0.5)
-    x0 = np.floor(fx)
-    fx -= x0  # the weight of the right texel
-    fy = v * F32(h)
-    fy -= F32(0.5)
-    y0 = np.floor(fy)
-    fy -= y0
-    ix0 = x0.astype(np.intp)
-    ix1 = _wrap_coord(ix0 + 1, w, wrap)
-    ix0 = _wrap_coord(ix0, w, wrap)
-    iy0 = y0.astype(np.intp)
-    del x0, y0
-    iy1 = _wrap_coord(iy0 + 1, h, wrap)
-    iy0 = _wrap_coord(iy0, h, wrap)
-    iy0 *= w
-    iy1 *= w
-    i01 = iy0 + ix1  # flat indices of the four texels
-    i00 = iy0
-    i00 += ix0
+        (x,) = _axis(u, w, 1, filt, wrap, key[0])
+        (y,) = _axis(v, h, w, filt, wrap, key[1])
+        return _take(data, k, y + x, chans)
+    ix0, ix1, fx = _axis(u, w, 1, filt, wrap, key[0])
+    iy0, iy1, fy = _axis(v, h, w, filt, wrap, key[1])  # row offsets (index * w)
+    i00 = iy0 + ix0  # flat indices of the four texels
+    i01 = iy0 + ix1
     i10 = iy1 + ix0
-    del ix0
-    i11 = iy1
-    i11 += ix1
-    del ix1, iy0, iy1
+    i11 = iy1 + ix1
     if len(chans) == 1:
         return _lerp_plane(data.plane(k, chans[0]), i00, i01, i10, i11, fx, fy)
     # one channel at a time: contiguous 1-D gathers and arithmetic, written into the columns
@@ -869,16 +908,30 @@ def _mip_weights(lod: np.ndarray, q: int, filt: str) -> tuple[np.ndarray, np.nda
     return k0, k1, f
 
 
+def _lane_array(x: np.ndarray, lead: tuple[int, ...], n: int) -> tuple[np.ndarray, bool]:
+    """`x` as an (n,) lane array, and whether it is the caller's own array (its identity can
+    key a cache) rather than a broadcast copy."""
+    if x.shape == (n,) and len(lead) == 1:
+        return x, True
+    return np.broadcast_to(x, lead).reshape(n), False
+
+
 def _sample(tex: Texture, uv: Any, lod: Any, swizzle: str | None) -> np.ndarray:
-    uv = np.asarray(uv, F32)
     lod = np.asarray(lod, F32)
     want, scalar = _parse_swizzle(swizzle)
-    lead = np.broadcast_shapes(uv.shape[:-1], lod.shape)
+    if isinstance(uv, tuple):  # (u, v): the coordinate's two components, as separate arrays
+        u0, v0 = (np.asarray(c, F32) for c in uv)
+        lead = np.broadcast_shapes(u0.shape, v0.shape, lod.shape)
+    else:
+        a = np.asarray(uv, F32)
+        u0, v0 = a[..., 0], a[..., 1]
+        lead = np.broadcast_shapes(a.shape[:-1], lod.shape)
     data = tex._data
     q = data.level_count() - 1
     n = int(np.prod(lead)) if lead else 1
-    u = np.broadcast_to(uv[..., 0], lead).reshape(n)
-    v = np.broadcast_to(uv[..., 1], lead).reshape(n)
+    u, ku = _lane_array(u0, lead, n)
+    v, kv = _lane_array(v0, lead, n)
+    key = (ku and isinstance(uv, tuple), kv and isinstance(uv, tuple))
     filt, wrap = tex.filter, tex.wrap
 
     if lod.size == 1 or q == 0:  # one LOD for every lane: at most two levels, no grouping
@@ -886,9 +939,9 @@ def _sample(tex: Texture, uv: Any, lod: Any, swizzle: str | None) -> np.ndarray:
         k0, k1, f = int(k0a[0]), int(k1a[0]), F32(fa[0])
 
         def fetch(chans: tuple[int, ...]) -> np.ndarray:
-            a = _filter_level(data, k0, u, v, filt, wrap, chans)
+            a = _filter_level(data, k0, u, v, filt, wrap, chans, key)
             if f > 0 and k1 != k0:
-                b = _filter_level(data, k1, u, v, filt, wrap, chans)
+                b = _filter_level(data, k1, u, v, filt, wrap, chans, key)
                 a = a * (_ONE - f) + b * f
             return a
 
@@ -903,11 +956,12 @@ def _sample(tex: Texture, uv: Any, lod: Any, swizzle: str | None) -> np.ndarray:
         for grp in groups:
             idx = grp.idx
             gu, gv = (u, v) if idx is None else (u[idx], v[idx])
-            s = _filter_level(data, grp.k0, gu, gv, filt, wrap, chans)
+            gkey = key if idx is None else (False, False)
+            s = _filter_level(data, grp.k0, gu, gv, filt, wrap, chans, gkey)
             if grp.k1 != grp.k0:
                 g, f = (grp.g, grp.f) if len(chans) == 1 else (grp.g[:, None], grp.f[:, None])
                 s *= g
-                t = _filter_level(data, grp.k1, gu, gv, filt, wrap, chans)
+                t = _filter_level(data, grp.k1, gu, gv, filt, wrap, chans, gkey)
                 t *= f
                 s += t
                 del t
@@ -975,7 +1029,9 @@ def _lod_plan(lod: np.ndarray, lead: tuple[int, ...], n: int, q: int, filt: str)
 
 def sample_lod(tex: Texture, uv: Any, lod: Any, swizzle: str | None = None) -> np.ndarray:
     """`sample_lod(t, uv, lod) -> vec4` with an explicit LOD; `swizzle="r"` etc. reads only
-    those channels (what `.r` of the result would be, without sampling the rest)."""
+    those channels (what `.r` of the result would be, without sampling the rest). `uv` may be
+    a `(u, v)` pair of lane arrays: then each axis' texel indices and weights are computed
+    once per array and invocation (a loop reading many rows at one x converts x once)."""
     return _sample(tex, uv, lod, swizzle)
 
 
