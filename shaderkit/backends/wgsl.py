@@ -22,11 +22,11 @@ from __future__ import annotations
 
 import math
 import re
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, replace
 from functools import cache
 from pathlib import Path
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 from shaderkit.backends.common import Emitted, Writer, shortest_float32
 from shaderkit.diagnostics import NO_SPAN, Span
@@ -1039,53 +1039,54 @@ class _FnWriter:
 
     # -- expressions --------------------------------------------------------------------------
     def expr(self, e: Expr) -> _E:
+        """`e` as WGSL text, by the writer for its class (a table, not a chain of isinstance
+        checks: this runs for every node of every function)."""
+        write = _EXPR_WRITERS.get(e.__class__) or _expr_writer(e.__class__)
+        return write(self, e)
+
+    def component_of(self, e: _ComponentOf) -> _E:
+        return self.swizzle(Swizzle(e.base, (e.index,), Scalar(_kind(e.base.type))))
+
+    def literal(self, e: Literal) -> _E:
+        assert isinstance(e.type, Scalar), "literals are scalars"
+        text = _scalar_literal(e.value, e.type.kind)
+        return _E(text, P_UNARY if text.startswith("-") else P_PRIMARY)
+
+    def local_ref(self, e: Local | StageInput) -> _E:
+        return _primary(self.local.get(e.name, e.name))
+
+    def uniform_ref(self, e: UniformRef) -> _E:
+        return _primary(self.m.instances.get(e.block, e.block))
+
+    def texture_ref(self, e: TextureRef) -> _E:
+        return _primary(self.m.textures[e.name][0])
+
+    def field(self, e: FieldAccess) -> _E:
         m = self.m
-        if isinstance(e, _ComponentOf):
-            return self.swizzle(Swizzle(e.base, (e.index,), Scalar(_kind(e.base.type))))
-        if isinstance(e, Literal):
-            assert isinstance(e.type, Scalar), "literals are scalars"
-            text = _scalar_literal(e.value, e.type.kind)
-            return _E(text, P_UNARY if text.startswith("-") else P_PRIMARY)
-        if isinstance(e, (Local, StageInput)):
-            return _primary(self.local.get(e.name, e.name))
-        if isinstance(e, UniformRef):
-            return _primary(m.instances.get(e.block, e.block))
-        if isinstance(e, TextureRef):
-            return _primary(m.textures[e.name][0])
-        if isinstance(e, FieldAccess):
-            base = _wrap(self.expr(e.base), P_PRIMARY)
-            stored = m.stored_as(e.base.type, e.field, e.type)
-            if stored == "columns":
-                cols = m.columns[(e.base.type.name, e.field)]  # type: ignore[union-attr]
-                return _call(m.type(e.type), [_primary(f"{base}.{c}") for c in cols])
-            text = f"{base}.{m.field(e.base.type, e.field)}"
-            if stored == "u32":
-                return _E(f"{text} != {m.zero_u(e.type)}", P_REL, "!=")
-            return _primary(text)
-        if isinstance(e, _Text):
-            return _primary(e.text)
-        if isinstance(e, Swizzle):
-            return self.swizzle(e)
-        if isinstance(e, Index):
-            col = self._column_member(e)
-            if col is not None:  # blk.m2[1] reads the member that holds column 1
-                return _primary(f"{_wrap(self.expr(e.base.base), P_PRIMARY)}.{col}")  # type: ignore[union-attr]
-            return _primary(f"{_wrap(self.expr(e.base), P_PRIMARY)}[{self.index(e.index)}]")
-        if isinstance(e, Unary):
-            return self.unary(e)
-        if isinstance(e, Binary):
-            return self.binary(e)
-        if isinstance(e, Select):
-            return self.select(e.cond, self.expr(e.if_true), self.expr(e.if_false), e.type)
-        if isinstance(e, Call):
-            return _call(m.functions[e.function], [self.expr(a) for a in e.args])
-        if isinstance(e, BuiltinCall):
-            return self.builtin(e)
-        if isinstance(e, Construct):
-            return self.construct(e)
-        if isinstance(e, Convert):
-            return self.convert(e)
-        raise TypeError(f"unknown expression {e!r}")
+        base = _wrap(self.expr(e.base), P_PRIMARY)
+        stored = m.stored_as(e.base.type, e.field, e.type)
+        if stored == "columns":
+            cols = m.columns[(e.base.type.name, e.field)]  # type: ignore[union-attr]
+            return _call(m.type(e.type), [_primary(f"{base}.{c}") for c in cols])
+        text = f"{base}.{m.field(e.base.type, e.field)}"
+        if stored == "u32":
+            return _E(f"{text} != {m.zero_u(e.type)}", P_REL, "!=")
+        return _primary(text)
+
+    def text(self, e: _Text) -> _E:
+        return _primary(e.text)
+
+    def index_expr(self, e: Index) -> _E:
+        col = self._column_member(e)
+        if col is not None:  # blk.m2[1] reads the member that holds column 1
+            return _primary(f"{_wrap(self.expr(e.base.base), P_PRIMARY)}.{col}")  # type: ignore[union-attr]
+        return _primary(f"{_wrap(self.expr(e.base), P_PRIMARY)}[{self.index(e.index)}]")
+
+    def select_expr(self, e: Select) -> _E:
+        return self.select(e.cond, self.expr(e.if_true), self.expr(e.if_false), e.type)
+
+    def helper_call(self, e: Call) -> _E:
+        return _call(self.m.functions[e.function], [self.expr(a) for a in e.args])
 
     def _column_member(self, e: Index) -> str | None:
         """For `u.m2[k]` with a constant k and m2 stored by columns: the member's name."""
@@ -1389,6 +1390,36 @@ def _kind(t: Type) -> Kind:
 
 
 # ---------------------------------------------------------------------------------------------
+
+
+_EXPR_WRITERS: dict[type, Callable[[_FnWriter, Any], _E]] = {
+    _ComponentOf: _FnWriter.component_of,
+    Literal: _FnWriter.literal,
+    Local: _FnWriter.local_ref,
+    StageInput: _FnWriter.local_ref,
+    UniformRef: _FnWriter.uniform_ref,
+    TextureRef: _FnWriter.texture_ref,
+    FieldAccess: _FnWriter.field,
+    _Text: _FnWriter.text,
+    Swizzle: _FnWriter.swizzle,
+    Index: _FnWriter.index_expr,
+    Unary: _FnWriter.unary,
+    Binary: _FnWriter.binary,
+    Select: _FnWriter.select_expr,
+    Call: _FnWriter.helper_call,
+    BuiltinCall: _FnWriter.builtin,
+    Construct: _FnWriter.construct,
+    Convert: _FnWriter.convert,
+}
+
+
+def _expr_writer(cls: type) -> Callable[[_FnWriter, Any], _E]:
+    """The writer of a subclass of a node (found along its bases, then kept)."""
+    for base in cls.__mro__:
+        if base in _EXPR_WRITERS:
+            _EXPR_WRITERS[cls] = _EXPR_WRITERS[base]
+            return _EXPR_WRITERS[cls]
+    raise TypeError(f"unknown expression {cls.__name__}")
 
 
 def emit_wgsl(program: Program) -> Emitted:
