@@ -128,24 +128,24 @@ MUTANTS = settings(deadline=None, suppress_health_check=[HealthCheck.too_slow, H
                    max_examples=150)
 
 
-@settings(MUTANTS)
-@given(mutants("byte"))
-def test_byte_mutants_lex_and_parse_as_lark_does(m: Mutant) -> None:
+def assert_mutant_as_lark_does(m: Mutant) -> None:
     src = m.text if m.text.endswith("\n") else m.text + "\n"
-    if "\x00" not in src:
+    if "\x00" not in src:  # (parse_module refuses NUL before lexing)
         assert_same_tokens(src)
     ours, lark = parse_both(m.text, m.path)
     assert ours == lark
+
+
+@settings(MUTANTS)
+@given(mutants("byte"))
+def test_byte_mutants_lex_and_parse_as_lark_does(m: Mutant) -> None:
+    assert_mutant_as_lark_does(m)
 
 
 @settings(MUTANTS)
 @given(mutants("token"))
 def test_token_mutants_lex_and_parse_as_lark_does(m: Mutant) -> None:
-    src = m.text if m.text.endswith("\n") else m.text + "\n"
-    if "\x00" not in src:
-        assert_same_tokens(src)
-    ours, lark = parse_both(m.text, m.path)
-    assert ours == lark
+    assert_mutant_as_lark_does(m)
 
 
 def test_the_seeds_cover_the_library() -> None:
