@@ -54,6 +54,7 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
+ATOL = 1e-5  # what tests/test_numpy_bench_baselines.py allows between the two versions
 sys.path.insert(0, str(ROOT))
 
 import shaderkit  # noqa: E402
@@ -110,6 +111,7 @@ class Kernel:
             return statistics.median(timed(self.generated) for _ in range(5))
         finally:
             setattr(mod, body_name, body)
+
 
 
 def timed(fn) -> float:
@@ -291,6 +293,10 @@ def main() -> int:
             print(f"  peak RSS growth over one call (subprocess): generated {rss[0]:.0f} MB, hand {rss[1]:.0f} MB, "
                   f"ratio {rss[0] / max(rss[1], 1e-9):.2f}")
     print(f"\ntargets (time <= 1.25x, peak memory <= 2x): {'met' if ok else 'NOT met'}")
+    wrong = [k.name for k, *_, err, _wrap, _rss, _tg, _th in rows if not err <= ATOL]
+    if wrong:  # a faster wrong answer is no answer: the comparison above would mean nothing
+        print(f"error: generated and hand-written outputs differ by more than {ATOL:g}: {', '.join(wrong)}")
+        return 1
     return 0
 
 
