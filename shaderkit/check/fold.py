@@ -45,11 +45,25 @@ def value_of(e: ir.Expr):
     if isinstance(e, ir.Literal):
         return e.value
     if isinstance(e, ir.Construct) and isinstance(e.type, (Vector, Matrix)):
+        if _exact_parts(e):  # (every default and folded constant goes through here)
+            return tuple(a.value if isinstance(a, ir.Literal) else value_of(a) for a in e.args)
         parts = [value_of(a) for a in e.args]
         if any(p is None for p in parts):
             return None
         return _construct(e.type, parts, [a.type for a in e.args])
     return None
+
+
+def _exact_parts(e: ir.Construct) -> bool:
+    """One argument per component (per column for a matrix), each already of that component's
+    (column's) exact type: the value is the arguments' values as they are (literals hold values
+    rounded to float32 / wrapped to 32 bits already), with nothing to convert or flatten."""
+    t, args = e.type, e.args
+    if len(args) != t.size:
+        return False
+    if isinstance(t, Vector):
+        return all(isinstance(a, ir.Literal) and isinstance(a.type, Scalar) and a.type.kind is t.kind for a in args)
+    return all(isinstance(a, ir.Construct) and a.type == t.column and _exact_parts(a) for a in args)
 
 
 def is_const(e: ir.Expr) -> bool:
