@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from shaderkit.backends.numpy import emit_numpy
@@ -912,6 +912,7 @@ class _Gen:
 @pytest.mark.parametrize("compact", [False, True], ids=["plain", "compacting"])
 @settings(max_examples=40, deadline=None)
 @given(seed=st.integers(0, 2**32 - 1))
+@example(seed=124269)  # a table hoisted before a compacting loop is gathered with its lanes
 def test_random_programs_match_the_scalar_reference(compact, seed):
     prog = _Gen(random.Random(seed)).program()
     with min_lanes(1 if compact else sk.LoopLanes.MIN_LANES):  # 1: loops compact at every chance

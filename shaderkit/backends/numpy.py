@@ -215,6 +215,10 @@ class _Ctx:
     full: bool
     dead: bool = False  # no lane runs the rest of this block
     py_exit: bool = False  # and Python control has left it too (return / break / continue)
+    # in a masked loop whose body takes no derivatives: what a value holds in the lanes
+    # outside `mask` is never seen (every write merges under the mask and no neighbour reads
+    # it), so texture reads may skip those lanes (`sample_lod(..., mask=)`)
+    sparse: bool = False
 
 
 class _Emit(Exception):
@@ -637,6 +641,7 @@ class _FunctionWriter:
         self.t = mod.t
         self.name = name
         self.params = params
+        self.param_names = {p for p, _ in params}
         self.ret = return_type
         self.body = body
         self.span = span
@@ -662,7 +667,8 @@ class _FunctionWriter:
         self.scopes: list[dict[str, str]] = [{}]
         self.decl_py: dict[int, str] = {}
         self.hoisted: dict[str, Type] = {}  # pyname -> type, zero-initialised at the top
-        self.tables: dict[str, tuple[str, str, list[str]]] = {}  # Tabulate.table -> (list, loop var, names)
+        # Tabulate.table -> (list, loop var, names, scope level of the list)
+        self.tables: dict[str, tuple[str, str, list[str], int]] = {}
         self.is_helper = entry is None
         self.discard_entry = (
             entry is not None
@@ -1004,7 +1010,7 @@ class _FunctionWriter:
         ctext = cname if prec > _P_AND else f"({cname})"
         self.emit(f"{then_m} = {base} & {ctext}" if base else f"{then_m} = {cname}")
         self.emit(f"if {then_m}.any():")
-        sub = _Ctx(mask=then_m, merge=True, loop=ctx.loop, loop_uniform=False, full=False)
+        sub = _Ctx(mask=then_m, merge=True, loop=ctx.loop, loop_uniform=False, full=False, sparse=ctx.sparse)
         c1 = self.body_block(s.then, sub)
         c2_dead = False
         if s.orelse:
@@ -1101,6 +1107,7 @@ class _FunctionWriter:
         """The values an outer loop would recompute, once per iteration of this inner loop's
         range, kept in a list (`numpy_opt.Tabulate`)."""
         table = self._new_local(s.table)
+        level = len(self.scopes) - 1
         self.scopes.append({})
         try:
             var = self._loop_var(s.var)
@@ -1116,7 +1123,7 @@ class _FunctionWriter:
             self.scopes.pop()
             self.emit(f"{table}.append({_tuple_text(names)})")
             self.depth -= 1
-            self.tables[s.table] = (table, var, names)
+            self.tables[s.table] = (table, var, names, level)
         finally:
             self.scopes.pop()
         return ctx
@@ -1127,7 +1134,10 @@ class _FunctionWriter:
             raise _Emit("a tabled loop without its table")
         if not self.loop_is_python(self.uniform(s.start) and self.uniform(s.stop), s.body, ctx):
             raise _Emit("a tabled loop must be lane-uniform")
-        table, var, names = self.tables[s.source.table]
+        table, var, names, level = self.tables[s.source.table]
+        # read like a local: a compacting loop around this one (the table was built before it)
+        # gathers the table's per-lane values to its lanes and restores them after it
+        self.ref_log.append((table, level, False))
         self.scopes.append(dict(zip([s.var, *s.source.names], [var, *names], strict=True)))
         try:
             start, _ = self.expr(s.start, ctx, bare=True)
@@ -1200,7 +1210,10 @@ class _FunctionWriter:
             body_mask = f"_body{k}"
             self.emit(f"{cont} = np.False_")
             self.emit(f"{body_mask} = {loop_var}")
-        sub = _Ctx(mask=body_mask, merge=True, loop=_Loop(k, True, loop_var, cont), loop_uniform=True, full=False)
+        sub = _Ctx(
+            mask=body_mask, merge=True, loop=_Loop(k, True, loop_var, cont), loop_uniform=True, full=False,
+            sparse=compact,
+        )
         end = self.scoped(body, sub)
         has_ret = _has_return(body)
         if not end.py_exit:
@@ -1490,7 +1503,16 @@ class _FunctionWriter:
                 return True  # (N, 1) against any vector
             if isinstance(a.type, Vector) and au and not bu:
                 return True  # (1, n) against a per-lane value
-        return False
+        # A helper's vector parameter counts as per-lane here but may be lane-uniform at a call
+        # site (`uv * size` in `mip_level(uv, size)` with `size = texture_size(...)`): the column
+        # form checks the shapes when it runs and does the plain operation when they agree.
+        # (A scalar next to it, `(1, 1)` at most, broadcasts cheaply: only vector with vector.)
+        return (
+            self.is_helper
+            and isinstance(left.type, Vector)
+            and isinstance(right.type, Vector)
+            and any(isinstance(a, ir.Local) and a.name in self.param_names for a in (left, right))
+        )
 
     def expand_scalar(self, x: tuple[str, int], t: Type, other: Type, node: Any) -> tuple[str, int]:
         if not isinstance(t, Scalar) or isinstance(node, ir.Literal):
@@ -1532,6 +1554,8 @@ class _FunctionWriter:
                 args.append(self.expr_text(a, ctx, bare=ufunc or i == lod_arg))
         if extra:
             args.append(extra)
+        if e.name == "sample_lod" and ctx.sparse and ctx.mask is not None:
+            args.append(f"mask={self.mask_ref(ctx)}")
         return f"{spelling}({', '.join(args)})"
 
     def construct(self, e: ir.Construct, ctx: _Ctx) -> str:

@@ -363,8 +363,9 @@ def matmul(a: Any, b: Any) -> np.ndarray:
 
 # Float vector arithmetic where one operand broadcasts over the other (a lane-uniform `(1, n)`
 # vector, or a scalar given a trailing axis: `(N, 1)`): NumPy iterates such a broadcast with
-# an inner loop as short as the vector (3), several times slower than a 1-D loop. These do it
-# one component column at a time instead: the same operation on the same elements.
+# an inner loop as short as the vector (3), several times slower than a 1-D loop, and so it
+# does equal shapes when one is a strided view (`v[..., :2]` of a vec3). These do it one
+# component column at a time instead: the same operation on the same elements.
 
 _COLUMNS_MIN = 4096  # fewer lanes: one NumPy call is cheaper than n
 
@@ -376,7 +377,9 @@ def _by_columns(f: Any, a: Any, b: Any) -> Any:
         if (
             c > 1
             and n >= _COLUMNS_MIN
-            and (na, ca) != (nb, cb)
+            # equal shapes run as one flat loop when both are C-contiguous; a strided view
+            # (`v[..., :2]` of a vec3) gets an inner loop of c as a broadcast does
+            and ((na, ca) != (nb, cb) or not (a.flags.c_contiguous and b.flags.c_contiguous))
             and na in (1, n) and nb in (1, n) and ca in (1, c) and cb in (1, c)
         ):  # fmt: skip
             out = np.empty((n, c), a.dtype)
@@ -583,14 +586,24 @@ def _grid_view(x: np.ndarray) -> tuple[Grid | None, np.ndarray | None]:
 
 def _ddx_grid(a: np.ndarray) -> np.ndarray:
     w = a.shape[1]
-    out = np.zeros_like(a)
-    if w >= 2:
-        w2 = w - w % 2
-        d = a[:, 1:w2:2] - a[:, 0:w2:2]
-        out[:, 0:w2:2] = d
-        out[:, 1:w2:2] = d
-        if w % 2:
-            out[:, w - 1] = a[:, w - 1] - a[:, w - 2]
+    if w < 2:
+        return np.zeros_like(a)
+    h, w2 = a.shape[0], w - w % 2
+    out = np.empty(a.shape, a.dtype)  # C order, so the reshapes below are views
+    k = a.size // (h * w)  # components per lane
+    a3, o3 = a.reshape(h, w, k), out.reshape(h, w, k)
+    # One component at a time: NumPy runs `(h, w / 2, k)` arithmetic with an inner loop of k
+    # (10x slower for a vec2); per component the inner loop is a row of quads.
+    for c in range(k):
+        np.subtract(a3[:, 1:w2:2, c], a3[:, 0:w2:2, c], out=o3[:, 0:w2:2, c])
+    if k > 1 and k * a.itemsize in (8, 16):  # the right lane of each quad row: whole lanes
+        lanes = out.reshape(h, w * k).view(np.dtype((np.void, k * a.itemsize)))
+        lanes[:, 1:w2:2] = lanes[:, 0:w2:2]
+    else:
+        for c in range(k):
+            o3[:, 1:w2:2, c] = o3[:, 0:w2:2, c]
+    if w % 2:
+        out[:, w - 1] = a[:, w - 1] - a[:, w - 2]
     return out
 
 
@@ -916,9 +929,17 @@ def _lane_array(x: np.ndarray, lead: tuple[int, ...], n: int) -> tuple[np.ndarra
     return np.broadcast_to(x, lead).reshape(n), False
 
 
-def _sample(tex: Texture, uv: Any, lod: Any, swizzle: str | None) -> np.ndarray:
+# A masked read (`mask=`) samples only the active lanes once at most this share of them is
+# active: below it, gathering the active lanes' coordinates and scattering the results back
+# costs less than filtering the inactive ones (a trilinear read is ~50 passes over its lanes,
+# the selection ~6).
+_MASKED_SHARE = 7 / 8
+
+
+def _sample(tex: Texture, uv: Any, lod: Any, swizzle: str | None, mask: Any = None) -> np.ndarray:
     lod = np.asarray(lod, F32)
     want, scalar = _parse_swizzle(swizzle)
+    rows: np.ndarray | None = None  # the (n, 2) coordinates as one 8-byte item per lane
     if isinstance(uv, tuple):  # (u, v): the coordinate's two components, as separate arrays
         u0, v0 = (np.asarray(c, F32) for c in uv)
         lead = np.broadcast_shapes(u0.shape, v0.shape, lod.shape)
@@ -926,6 +947,8 @@ def _sample(tex: Texture, uv: Any, lod: Any, swizzle: str | None) -> np.ndarray:
         a = np.asarray(uv, F32)
         u0, v0 = a[..., 0], a[..., 1]
         lead = np.broadcast_shapes(a.shape[:-1], lod.shape)
+        if a.ndim == 2 and a.shape == lead + (2,) and a.flags.c_contiguous:
+            rows = a.view(np.uint64).reshape(a.shape[0])
     data = tex._data
     q = data.level_count() - 1
     n = int(np.prod(lead)) if lead else 1
@@ -934,28 +957,52 @@ def _sample(tex: Texture, uv: Any, lod: Any, swizzle: str | None) -> np.ndarray:
     key = (ku and isinstance(uv, tuple), kv and isinstance(uv, tuple))
     filt, wrap = tex.filter, tex.wrap
 
+    def lanes(idx: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """u and v of the lanes `idx`: one gather of 8-byte rows where the coordinates are an
+        (n, 2) array (twice as fast as two 4-byte gathers from its strided columns)."""
+        if rows is None:
+            return u[idx], v[idx]
+        g = rows[idx].view(F32).reshape(idx.shape[0], 2)
+        return g[:, 0], g[:, 1]
+
+    # The lanes to read: all, or (masked, few enough active) the active ones only, which the
+    # caller merges under the same mask; the other lanes then read 0.
+    m = None if mask is None else np.asarray(mask)
+    if m is not None and (m.shape != (n,) or n < _COLUMNS_MIN or np.count_nonzero(m) > _MASKED_SHARE * n):
+        m = None
+
     if lod.size == 1 or q == 0:  # one LOD for every lane: at most two levels, no grouping
         k0a, k1a, fa = _mip_weights(lod.reshape(-1)[:1], q, filt)
         k0, k1, f = int(k0a[0]), int(k1a[0]), F32(fa[0])
+        sel = None if m is None else np.flatnonzero(m)
 
         def fetch(chans: tuple[int, ...]) -> np.ndarray:
-            a = _filter_level(data, k0, u, v, filt, wrap, chans, key)
+            gu, gv = (u, v) if sel is None else lanes(sel)
+            gkey = key if sel is None else (False, False)
+            a = _filter_level(data, k0, gu, gv, filt, wrap, chans, gkey)
             if f > 0 and k1 != k0:
-                b = _filter_level(data, k1, u, v, filt, wrap, chans, key)
+                b = _filter_level(data, k1, gu, gv, filt, wrap, chans, gkey)
                 a = a * (_ONE - f) + b * f
-            return a
+            if sel is None:
+                return a
+            out = np.zeros((n,) + a.shape[1:], F32)
+            _put_lanes(out, sel, a)
+            return out
 
         return _assemble(lead, want, scalar, tex.channels, fetch)
 
     groups = _lod_plan(lod, lead, n, q, filt)
+    if m is not None:
+        groups = _masked_groups(groups, m)
 
     def fetch_lanes(chans: tuple[int, ...]) -> np.ndarray:
         # Each group of lanes (one pair of levels) filters its own lanes only:
         # s0 * (1 - f) + s1 * f, or s0 where the LOD is whole.
-        out = np.empty((n,) if len(chans) == 1 else (n, len(chans)), F32)
+        shape = (n,) if len(chans) == 1 else (n, len(chans))
+        out = np.empty(shape, F32) if m is None else np.zeros(shape, F32)
         for grp in groups:
             idx = grp.idx
-            gu, gv = (u, v) if idx is None else (u[idx], v[idx])
+            gu, gv = (u, v) if idx is None else lanes(idx)
             gkey = key if idx is None else (False, False)
             s = _filter_level(data, grp.k0, gu, gv, filt, wrap, chans, gkey)
             if grp.k1 != grp.k0:
@@ -967,10 +1014,27 @@ def _sample(tex: Texture, uv: Any, lod: Any, swizzle: str | None) -> np.ndarray:
                 del t
             if idx is None:
                 return s
-            out[idx] = s
+            _put_lanes(out, idx, s)
         return out
 
     return _assemble(lead, want, scalar, tex.channels, fetch_lanes)
+
+
+def _masked_groups(groups: list[_LodGroup], m: np.ndarray) -> list[_LodGroup]:
+    """The groups restricted to the lanes where `m` holds (lane order kept; a group's weights
+    are its own elements, so the same bits). Never `idx=None`: some lanes are left out."""
+    out = []
+    for grp in groups:
+        if grp.idx is None:
+            sel = np.flatnonzero(m)
+            f = grp.f if grp.f is None else grp.f[sel]
+        else:
+            keep = m[grp.idx]
+            sel = grp.idx[keep]
+            f = grp.f if grp.f is None else grp.f[keep]
+        if sel.size:
+            out.append(_LodGroup(grp.k0, grp.k1, sel, None if f is None else _ONE - f, f))
+    return out
 
 
 @dataclass(frozen=True)
@@ -986,22 +1050,45 @@ class _LodGroup:
 
 
 def _lod_groups(lod_l: np.ndarray, q: int, filt: str) -> list[_LodGroup]:
+    """The lanes of each pair of levels, in increasing pair order and increasing lane order
+    within a pair. A pair is (k0, k0) or (k0, k0 + 1), so `2 * k0 + (f > 0)` names it; one
+    stable sort of those keys (spatially coherent LODs make it nearly a merge of runs) and a
+    split replace a compare-and-flatnonzero pass per pair (about half the time at 1M lanes)."""
     n = lod_l.shape[0]
     if n == 0:
         return []
-    k0, k1, f = _mip_weights(lod_l, q, filt)
-    key = k0 * (q + 1)
-    key += k1
-    lo = int(key.min())
-    counts = np.bincount(key - lo)
+    lod = np.nan_to_num(lod_l.astype(F32, copy=False), nan=0.0, posinf=float(q), neginf=0.0)
+    f: np.ndarray | None
+    if filt == "nearest":
+        key = np.clip(np.floor(lod + F32(0.5)), 0, q).astype(np.int32)
+        key <<= 1
+        f = None
+    else:
+        lodc = np.clip(lod, F32(0.0), F32(q))  # a fresh array: becomes the weights in place
+        k0f = np.floor(lodc)
+        lodc -= k0f
+        f = lodc  # the weight of the upper level (0 where the LOD is whole: one level)
+        key = k0f.astype(np.int32)
+        del k0f
+        key <<= 1
+        key |= f > 0
+    lo, hi = int(key.min()), int(key.max())
+    if lo == hi:  # one pair for every lane: no lane lists
+        a, b = lo >> 1, (lo >> 1) + (lo & 1)
+        return [_LodGroup(a, b, None, None, None) if a == b else _LodGroup(a, b, None, _ONE - f, f)]
+    order = np.argsort(key, kind="stable")
+    bounds = np.searchsorted(key[order], np.arange(lo, hi + 2, dtype=np.int32))
     groups = []
-    for c in np.flatnonzero(counts):
-        a, b = divmod(int(c) + lo, q + 1)
-        idx = None if counts[c] == n else np.flatnonzero(key == int(c) + lo)
+    for c in range(lo, hi + 1):
+        s, e = int(bounds[c - lo]), int(bounds[c - lo + 1])
+        if s == e:
+            continue
+        a, b = c >> 1, (c >> 1) + (c & 1)
+        idx = order[s:e]
         if a == b:
             groups.append(_LodGroup(a, b, idx, None, None))
         else:
-            fg = f if idx is None else f[idx]
+            fg = f[idx]  # type: ignore[index]
             groups.append(_LodGroup(a, b, idx, _ONE - fg, fg))
     return groups
 
@@ -1027,12 +1114,14 @@ def _lod_plan(lod: np.ndarray, lead: tuple[int, ...], n: int, q: int, filt: str)
     return groups
 
 
-def sample_lod(tex: Texture, uv: Any, lod: Any, swizzle: str | None = None) -> np.ndarray:
+def sample_lod(tex: Texture, uv: Any, lod: Any, swizzle: str | None = None, mask: Any = None) -> np.ndarray:
     """`sample_lod(t, uv, lod) -> vec4` with an explicit LOD; `swizzle="r"` etc. reads only
     those channels (what `.r` of the result would be, without sampling the rest). `uv` may be
     a `(u, v)` pair of lane arrays: then each axis' texel indices and weights are computed
-    once per array and invocation (a loop reading many rows at one x converts x once)."""
-    return _sample(tex, uv, lod, swizzle)
+    once per array and invocation (a loop reading many rows at one x converts x once).
+    `mask`: the lanes whose values are used (the caller merges the result under it); where at
+    most `_MASKED_SHARE` of the lanes are active, only those are read and the others are 0."""
+    return _sample(tex, uv, lod, swizzle, mask)
 
 
 def _implicit_lod(tex: Texture, uv: np.ndarray) -> Any:
@@ -1253,11 +1342,44 @@ def check_uniform_keywords(entry: str, given: dict[str, Any], known: tuple[str, 
 # Loop compaction
 
 
+def _lane_items(a: np.ndarray) -> np.ndarray | None:
+    """A C-contiguous `(n, ...)` array as an `(n,)` view with one item per lane (4- and
+    8-byte lanes as unsigned words, others as opaque bytes), or None."""
+    if a.ndim < 2 or not a.flags.c_contiguous or a.shape[0] == 0:
+        return None
+    size = a.itemsize * (a.size // a.shape[0])
+    if size == 0:
+        return None
+    item = np.uint32 if size == 4 else np.uint64 if size == 8 else np.dtype((np.void, size))
+    return a.reshape(a.shape[0], -1).view(item).reshape(a.shape[0])
+
+
+def _take_lanes(a: np.ndarray, idx: np.ndarray) -> np.ndarray:
+    """`a[idx]` of lane indices: vectors and matrices as one item per lane (NumPy's 2-D fancy
+    index is ~10x slower than a 1-D gather of the same bytes: 11.6 against 0.6 ms for 512K
+    vec2 lanes)."""
+    items = _lane_items(a)
+    if items is None:
+        return a[idx]
+    return items.take(idx).view(a.dtype).reshape(idx.shape + a.shape[1:])
+
+
+def _put_lanes(out: np.ndarray, idx: np.ndarray, v: np.ndarray) -> None:
+    """`out[idx] = v` of lane indices, one item per lane where both are contiguous."""
+    dst = _lane_items(out)
+    src = _lane_items(v) if dst is not None and v.shape == idx.shape + out.shape[1:] and v.dtype == out.dtype else None
+    if src is None:
+        out[idx] = v
+    else:
+        dst[idx] = src
+
+
 def _gather(v: Any, keep: np.ndarray, size: int) -> Any:
-    if isinstance(v, tuple):
-        return type(v)(*(_gather(x, keep, size) for x in v))
+    if isinstance(v, (list, tuple)):  # a struct (NamedTuple), or a hoisted table: a list of tuples
+        parts = [_gather(x, keep, size) for x in v]
+        return parts if type(v) is list else tuple(parts) if type(v) is tuple else type(v)(*parts)
     if np.ndim(v) >= 1 and np.shape(v)[0] == size:
-        return v[keep]
+        return _take_lanes(v, keep) if type(v) is np.ndarray else v[keep]
     return v  # lane-uniform: the same for the lanes that stay
 
 
@@ -1275,7 +1397,10 @@ def _scatter(full: Any, idx: np.ndarray, v: Any) -> None:
         for f, x in zip(full, v, strict=True):
             _scatter(f, idx, x)
         return
-    full[idx] = v
+    if type(full) is np.ndarray and type(v) is np.ndarray:
+        _put_lanes(full, idx, v)
+    else:
+        full[idx] = v
 
 
 class LoopLanes:
