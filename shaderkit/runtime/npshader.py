@@ -31,9 +31,9 @@ import contextlib
 import contextvars
 import math
 import weakref
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, TypeVar
 
 import numpy as np
 
@@ -69,7 +69,8 @@ class Grid:
 
 
 _GRID: contextvars.ContextVar[Grid | None] = contextvars.ContextVar("shaderkit_grid", default=None)
-# Per-invocation cache of LOD plans (`_lod_plan`): the lane groups of a per-lane LOD array.
+_T = TypeVar("_T")
+# Per-invocation cache of what was computed from one array (`_per_array`): LOD plans, sample axes.
 _PLANS: contextvars.ContextVar[dict | None] = contextvars.ContextVar("shaderkit_lod_plans", default=None)
 
 
@@ -818,12 +819,8 @@ def _axis(u: np.ndarray, size: int, stride: int, filt: str, wrap: str, key: bool
     identity, as `_lod_plan` does (arrays are never written in place once bound), so a
     coordinate array read by several samples (an x that a loop over rows reuses) is
     converted once."""
-    cache = _PLANS.get() if key else None
-    ck = ("axis", id(u), size, stride, filt, wrap)
-    if cache is not None:
-        hit = cache.get(ck)
-        if hit is not None and hit[0]() is u:
-            return hit[1]
+    if key:
+        return _per_array(u, ("axis", size, stride, filt, wrap), lambda: _axis(u, size, stride, filt, wrap, False))
     if filt == "nearest":
         i = _wrap_coord(np.floor(u * F32(size)).astype(np.intp), size, wrap)
         if stride != 1:
@@ -842,13 +839,27 @@ def _axis(u: np.ndarray, size: int, stride: int, filt: str, wrap: str, key: bool
             i0 *= stride
             i1 *= stride
         out = (i0, i1, f)
-    if cache is not None:
-        try:
-            ref = weakref.ref(u, lambda _r, ck=ck, cache=cache: cache.pop(ck, None))
-        except TypeError:  # pragma: no cover - ndarrays take weak references
-            return out
-        cache[ck] = (ref, out)
     return out
+
+
+def _per_array(a: np.ndarray, what: tuple, compute: Callable[[], _T]) -> _T:
+    """`compute()`, once per array object and invocation: arrays are never written in place
+    once bound, so the same object (checked through a weak reference, forgotten when it dies)
+    gives the same result. Outside an invocation (no cache) it is computed every time."""
+    cache = _PLANS.get()
+    if cache is None:
+        return compute()
+    key = (id(a), *what)
+    hit = cache.get(key)
+    if hit is not None and hit[0]() is a:
+        return hit[1]
+    value = compute()
+    try:
+        ref = weakref.ref(a, lambda _r, key=key, cache=cache: cache.pop(key, None))
+    except TypeError:  # pragma: no cover - ndarrays take weak references
+        return value
+    cache[key] = (ref, value)
+    return value
 
 
 def _filter_level(
@@ -1098,20 +1109,9 @@ def _lod_plan(lod: np.ndarray, lead: tuple[int, ...], n: int, q: int, filt: str)
     are never written in place once bound, so the same array object (checked through a weak
     reference, forgotten when it dies) has the same groups. A loop-invariant LOD is grouped
     once, not at every read (and once more after each `LoopLanes` compaction, which gathers it)."""
-    cache = _PLANS.get()
-    if cache is None or lod.shape != lead or lod.ndim != 1:
+    if lod.shape != lead or lod.ndim != 1:
         return _lod_groups(np.broadcast_to(lod, lead).reshape(n), q, filt)
-    key = (id(lod), q, filt)
-    hit = cache.get(key)
-    if hit is not None and hit[0]() is lod:
-        return hit[1]
-    groups = _lod_groups(lod, q, filt)
-    try:
-        ref = weakref.ref(lod, lambda _r, key=key, cache=cache: cache.pop(key, None))
-    except TypeError:  # pragma: no cover - ndarrays take weak references
-        return groups
-    cache[key] = (ref, groups)
-    return groups
+    return _per_array(lod, ("lod", q, filt), lambda: _lod_groups(lod, q, filt))
 
 
 def sample_lod(tex: Texture, uv: Any, lod: Any, swizzle: str | None = None, mask: Any = None) -> np.ndarray:
