@@ -150,3 +150,24 @@ def test_token_mutants_lex_and_parse_as_lark_does(m: Mutant) -> None:
 
 def test_the_seeds_cover_the_library() -> None:
     assert {"crt.py", "jelly.py"} <= {Path(p).name for p in seeds()}
+
+
+@pytest.mark.parametrize("literal", ['""', "''", '""""""', '"a"', "'b c'", '"""doc\nstring"""', "'''x'''",
+                                     '"\'\'"', '"""a "quoted" b"""', r'"tab\t"', r"'\''", 'r"raw\\n"',
+                                     'b"bytes"', '"crlf\r"', '"""a\r\nb"""', 'f"{x}"', '"é ü"'])
+def test_a_string_literal_means_what_python_says(literal: str) -> None:
+    try:
+        want = str(__import__("ast").literal_eval(literal))
+    except (ValueError, SyntaxError):
+        return  # (f-strings: the builder keeps the text; not a value either way)
+    assert parser._string_value(literal) == want
+
+
+@pytest.mark.parametrize("text", ["0", "7", "1_000", "0x1F", "0X1f", "0o17", "0b1010", "0B1_0", "1.5", ".5",
+                                  "5.", "1e3", "1E-3", "2.5e+2", "0_1"])
+def test_a_number_literal_means_what_python_says(text: str) -> None:
+    module = parser.parse_module(f"x = {text}\n", "n.py")
+    number = module.body[0].value
+    want = 1 if text == "0_1" else eval(text)  # (Python refuses `0_1`; shaderkit reads it as 1)
+    assert number.value == want and type(number.value) is type(want) and number.text == text
+    assert number.is_float == isinstance(want, float)

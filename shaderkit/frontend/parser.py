@@ -303,6 +303,15 @@ def _parse(src: str):
     return table.parse(tokens)
 
 
+def _string_value(literal: str) -> str:
+    """What a string literal means. A plain one (no prefix, escapes or carriage returns; most
+    are docstrings) is its text between the quotes; others go through Python's own reading."""
+    if "\\" not in literal and "\r" not in literal and literal[0] in "\"'":
+        quotes = 3 if literal[:3] in ('"""', "'''") and len(literal) >= 6 else 1
+        return literal[quotes:-quotes]
+    return str(pyast.literal_eval(literal))
+
+
 def _tok_span(path: str, t: Token) -> Span:
     end_line = t.end_line if t.end_line is not None else t.line
     end_col = t.end_column if t.end_column is not None else t.column + len(t)
@@ -649,22 +658,22 @@ class _Builder:
 
     def number(self, c):
         tok = c[0]
-        text = str(tok).replace("_", "")
+        written = str(tok)
+        text = written.replace("_", "") if "_" in written else written
         span = _tok_span(self.path, tok)
-        low = text.lower()
         try:
-            if low.startswith(("0x", "0o", "0b")):
-                return ast.Number(int(low, 0), False, str(tok), span)
-            if any(ch in low for ch in ".e"):
-                return ast.Number(float(text), True, str(tok), span)
-            return ast.Number(int(text), False, str(tok), span)
+            if text[:2].lower() in ("0x", "0o", "0b"):
+                return ast.Number(int(text, 0), False, written, span)
+            if "." in text or "e" in text or "E" in text:
+                return ast.Number(float(text), True, written, span)
+            return ast.Number(int(text), False, written, span)
         except ValueError:  # e.g. more digits than Python converts
             return ast.Unsupported("numeric literal this long", span)
 
     def string(self, c):
         text = "".join(str(t) for t in c)
         try:
-            value = "".join(str(pyast.literal_eval(str(t))) for t in c)
+            value = "".join(_string_value(str(t)) for t in c)
         except (ValueError, SyntaxError):
             value = text
         return ast.Str(value, self._span(c))
