@@ -207,20 +207,15 @@ def select(cond: Any, a: Any, b: Any) -> Any:
         m.ndim == 1
         and isinstance(a, np.ndarray)
         and isinstance(b, np.ndarray)
-        and a.ndim >= 2
         and a.shape == b.shape
-        and a.shape[0] == m.shape[0]
+        and a.shape[:1] == m.shape
         and a.dtype == b.dtype
-        and a.flags.c_contiguous
-        and b.flags.c_contiguous
     ):
-        # One lane's components as one opaque item: `np.where` then copies whole rows with a
-        # 1-D mask (2-4x faster than broadcasting the mask over the components; the bytes
-        # copied are the same).
-        n = m.shape[0]
-        row = np.dtype((np.void, a.itemsize * (a.size // n)))
-        picked = np.where(m, a.reshape(n, -1).view(row).reshape(n), b.reshape(n, -1).view(row).reshape(n))
-        return picked.view(a.dtype).reshape(a.shape)
+        # One lane's components as one item: `np.where` then copies whole lanes with a 1-D
+        # mask (2-4x faster than broadcasting the mask over the components; the same bytes).
+        ia, ib = _lane_items(a), _lane_items(b)
+        if ia is not None and ib is not None:
+            return np.where(m, ia, ib).view(a.dtype).reshape(a.shape)
     return np.where(_expand_mask(m, max(np.ndim(a), np.ndim(b))), a, b)
 
 
@@ -918,16 +913,23 @@ def _assemble(lead: tuple[int, ...], want: tuple[int, ...], scalar: bool, have: 
     return out
 
 
+def _level_weight(lod: np.ndarray, q: int, filt: str) -> tuple[np.ndarray, np.ndarray | None]:
+    """Per-lane (lower level as int32, weight of the next level) of a clamped LOD; the weight
+    is 0 where the LOD is whole (one level is read), None for nearest mip filtering."""
+    lod = np.nan_to_num(lod.astype(F32, copy=False), nan=0.0, posinf=float(q), neginf=0.0)
+    if filt == "nearest":
+        return np.clip(np.floor(lod + F32(0.5)), 0, q).astype(np.int32), None
+    lodc = np.clip(lod, F32(0.0), F32(q))  # a fresh array: becomes the weights in place
+    k0f = np.floor(lodc)
+    lodc -= k0f
+    return k0f.astype(np.int32), lodc
+
+
 def _mip_weights(lod: np.ndarray, q: int, filt: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Per-lane (level0, level1, weight of level1) for a clamped LOD."""
-    lod = np.nan_to_num(lod.astype(F32), nan=0.0, posinf=float(q), neginf=0.0)
-    if filt == "nearest":
-        k0 = np.clip(np.floor(lod + F32(0.5)), 0, q).astype(np.intp)
-        return k0, k0, np.zeros(lod.shape, F32)
-    lodc = np.clip(lod, F32(0.0), F32(q))
-    k0f = np.floor(lodc)
-    k0 = k0f.astype(np.intp)
-    f = (lodc - k0f).astype(F32)
+    k0, f = _level_weight(lod, q, filt)
+    if f is None:
+        return k0, k0, np.zeros(k0.shape, F32)
     k1 = np.where(f > 0, np.minimum(k0 + 1, q), k0)  # a whole LOD reads one level
     return k0, k1, f
 
@@ -950,7 +952,7 @@ _MASKED_SHARE = 7 / 8
 def _sample(tex: Texture, uv: Any, lod: Any, swizzle: str | None, mask: Any = None) -> np.ndarray:
     lod = np.asarray(lod, F32)
     want, scalar = _parse_swizzle(swizzle)
-    rows: np.ndarray | None = None  # the (n, 2) coordinates as one 8-byte item per lane
+    pairs: np.ndarray | None = None  # the coordinates as one (n, 2) array, gathered by lanes
     if isinstance(uv, tuple):  # (u, v): the coordinate's two components, as separate arrays
         u0, v0 = (np.asarray(c, F32) for c in uv)
         lead = np.broadcast_shapes(u0.shape, v0.shape, lod.shape)
@@ -959,7 +961,7 @@ def _sample(tex: Texture, uv: Any, lod: Any, swizzle: str | None, mask: Any = No
         u0, v0 = a[..., 0], a[..., 1]
         lead = np.broadcast_shapes(a.shape[:-1], lod.shape)
         if a.ndim == 2 and a.shape == lead + (2,) and a.flags.c_contiguous:
-            rows = a.view(np.uint64).reshape(a.shape[0])
+            pairs = a
     data = tex._data
     q = data.level_count() - 1
     n = int(np.prod(lead)) if lead else 1
@@ -971,9 +973,9 @@ def _sample(tex: Texture, uv: Any, lod: Any, swizzle: str | None, mask: Any = No
     def lanes(idx: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """u and v of the lanes `idx`: one gather of 8-byte rows where the coordinates are an
         (n, 2) array (twice as fast as two 4-byte gathers from its strided columns)."""
-        if rows is None:
+        if pairs is None:
             return u[idx], v[idx]
-        g = rows[idx].view(F32).reshape(idx.shape[0], 2)
+        g = _take_lanes(pairs, idx)
         return g[:, 0], g[:, 1]
 
     # The lanes to read: all, or (masked, few enough active) the active ones only, which the
@@ -1068,20 +1070,9 @@ def _lod_groups(lod_l: np.ndarray, q: int, filt: str) -> list[_LodGroup]:
     n = lod_l.shape[0]
     if n == 0:
         return []
-    lod = np.nan_to_num(lod_l.astype(F32, copy=False), nan=0.0, posinf=float(q), neginf=0.0)
-    f: np.ndarray | None
-    if filt == "nearest":
-        key = np.clip(np.floor(lod + F32(0.5)), 0, q).astype(np.int32)
-        key <<= 1
-        f = None
-    else:
-        lodc = np.clip(lod, F32(0.0), F32(q))  # a fresh array: becomes the weights in place
-        k0f = np.floor(lodc)
-        lodc -= k0f
-        f = lodc  # the weight of the upper level (0 where the LOD is whole: one level)
-        key = k0f.astype(np.int32)
-        del k0f
-        key <<= 1
+    key, f = _level_weight(lod_l, q, filt)
+    key <<= 1
+    if f is not None:
         key |= f > 0
     lo, hi = int(key.min()), int(key.max())
     if lo == hi:  # one pair for every lane: no lane lists
