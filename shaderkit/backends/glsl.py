@@ -31,7 +31,7 @@ from shaderkit.ir.types import (
     Vector,
     kind_of,
 )
-from shaderkit.ir.walk import body_expressions, statements
+from shaderkit.ir.walk import body_expressions, by_class, statements
 from shaderkit.targets import load_table
 
 _T = TypeVar("_T")
@@ -504,7 +504,7 @@ class _BodyWriter:
     def expr(self, e: ir.Expr) -> tuple[str, int]:
         """`e`'s text and precedence, by the writer for its class (a table, not a chain of
         isinstance checks: this runs for every node of every function)."""
-        write = _EXPR_WRITERS.get(e.__class__) or _expr_writer(e.__class__)
+        write = _EXPR_WRITERS.get(e.__class__) or by_class(_EXPR_WRITERS, e.__class__)
         return write(self, e)
 
     def _leaf_local(self, e: ir.Local | ir.StageInput) -> tuple[str, int]:
@@ -714,15 +714,6 @@ _EXPR_WRITERS: dict[type, Callable[[_BodyWriter, ir.Expr], tuple[str, int]]] = {
     ir.Construct: _BodyWriter.construct,
     ir.Convert: _BodyWriter.construct,
 }
-
-
-def _expr_writer(cls: type) -> Callable[[_BodyWriter, ir.Expr], tuple[str, int]]:
-    """The writer of a subclass of an IR node (found along its bases, then kept)."""
-    for base in cls.__mro__:
-        if base in _EXPR_WRITERS:
-            _EXPR_WRITERS[cls] = _EXPR_WRITERS[base]
-            return _EXPR_WRITERS[cls]
-    raise TypeError(f"not an IR expression: {cls.__name__}")
 
 
 @dataclass

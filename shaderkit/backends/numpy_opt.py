@@ -43,13 +43,13 @@ which computes each axis' texel indices and weights once per coordinate array.
 from __future__ import annotations
 
 import itertools
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
 from shaderkit.ir import nodes as ir
 from shaderkit.ir.types import Scalar, Vector
-from shaderkit.ir.walk import children, expressions, statement_expressions, statements
+from shaderkit.ir.walk import body_expressions, children, expressions, statements
 
 __all__ = ["TabledFor", "Tabulate", "optimise"]
 
@@ -264,7 +264,7 @@ class _Inliner:
             rename[n] = _fresh(self.names, n, f"{helper}_{n}")
         subst: dict[str, Any] = {}
         for p, a in zip(f.params, call.args, strict=True):
-            reads = [x for x in _body_exprs(f.body) if isinstance(x, ir.Local) and x.name == p.name]
+            reads = [x for x in body_expressions(f.body) if isinstance(x, ir.Local) and x.name == p.name]
             once_straight = len(reads) == 1 and not _read_in_loop(f.body, p.name)
             if p.name not in assigned and (_is_plain(a) or once_straight or not reads):
                 subst[p.name] = a
@@ -289,20 +289,14 @@ class _Inliner:
         return ir.Local(result, f.return_type, call.span)
 
 
-def _body_exprs(body: list[ir.Stmt]) -> Iterator[Any]:
-    for s in statements(body):
-        for root in statement_expressions(s):
-            yield from expressions(root)
-
-
 def _locals_in_body(body: list[ir.Stmt]) -> set[str]:
-    return {x.name for x in _body_exprs(body) if isinstance(x, ir.Local)}
+    return {x.name for x in body_expressions(body) if isinstance(x, ir.Local)}
 
 
 def _read_in_loop(body: list[ir.Stmt], name: str) -> bool:
     for s in statements(body):
         if isinstance(s, (ir.ForRange, ir.While)):
-            if name in {x.name for x in _body_exprs(s.body) if isinstance(x, ir.Local)}:
+            if name in _locals_in_body(s.body):
                 return True
             if isinstance(s, ir.While) and name in _locals_in(s.cond):
                 return True
@@ -411,7 +405,7 @@ class _Hoister:
                 self.decl_count[s.name] = self.decl_count.get(s.name, 0) + 1
         stmts = self.common(self.coordinates(stmts))
         self.reads: dict[str, int] = {}
-        for x in _body_exprs(stmts):
+        for x in body_expressions(stmts):
             if isinstance(x, ir.Local):
                 self.reads[x.name] = self.reads.get(x.name, 0) + 1
         self.assigned = _assigned(stmts)
@@ -559,7 +553,7 @@ class _Hoister:
             return False
         if not _hoistable(s.value):
             return False
-        after = sum(1 for x in _body_exprs(rest) if isinstance(x, ir.Local) and x.name == s.name)
+        after = sum(1 for x in body_expressions(rest) if isinstance(x, ir.Local) and x.name == s.name)
         return after == self.reads.get(s.name, 0)
 
     @staticmethod

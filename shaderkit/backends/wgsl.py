@@ -79,7 +79,7 @@ from shaderkit.ir.types import (
     VoidType,
     width,
 )
-from shaderkit.ir.walk import expressions, statements
+from shaderkit.ir.walk import by_class, expressions, statements
 from shaderkit.targets import load_table
 
 __all__ = ["emit_wgsl", "wgsl_interface_names", "wgsl_name_is_free", "wgsl_type"]
@@ -1041,7 +1041,7 @@ class _FnWriter:
     def expr(self, e: Expr) -> _E:
         """`e` as WGSL text, by the writer for its class (a table, not a chain of isinstance
         checks: this runs for every node of every function)."""
-        write = _EXPR_WRITERS.get(e.__class__) or _expr_writer(e.__class__)
+        write = _EXPR_WRITERS.get(e.__class__) or by_class(_EXPR_WRITERS, e.__class__)
         return write(self, e)
 
     def component_of(self, e: _ComponentOf) -> _E:
@@ -1411,15 +1411,6 @@ _EXPR_WRITERS: dict[type, Callable[[_FnWriter, Any], _E]] = {
     Construct: _FnWriter.construct,
     Convert: _FnWriter.convert,
 }
-
-
-def _expr_writer(cls: type) -> Callable[[_FnWriter, Any], _E]:
-    """The writer of a subclass of a node (found along its bases, then kept)."""
-    for base in cls.__mro__:
-        if base in _EXPR_WRITERS:
-            _EXPR_WRITERS[cls] = _EXPR_WRITERS[base]
-            return _EXPR_WRITERS[cls]
-    raise TypeError(f"unknown expression {cls.__name__}")
 
 
 def emit_wgsl(program: Program) -> Emitted:

@@ -3,8 +3,11 @@
 from __future__ import annotations
 
 from collections.abc import Callable, Iterator
+from typing import TypeVar
 
 from shaderkit.ir import nodes as ir
+
+_F = TypeVar("_F", bound=Callable)
 
 # A dict from node class to its children, not a `match`: a leaf went through every case (ten
 # isinstance checks), and every backend and the checker walk every expression. A class not in
@@ -27,14 +30,19 @@ def _none(_: object) -> tuple:
     return ()
 
 
-def _lookup(table: dict[type, Callable], cls: type) -> Callable:
-    f = next((table[b] for b in cls.__mro__ if b in table), _none)
+def by_class(table: dict[type, _F], cls: type, default: _F | None = None) -> _F:
+    """`table`'s entry for `cls`, else for its nearest base, else `default` (TypeError without
+    one), kept in `table` for `cls`: the slow path of the per-class dispatch tables of the
+    walkers and writers (`table.get(x.__class__) or by_class(table, x.__class__)`)."""
+    f = next((table[b] for b in cls.__mro__ if b in table), default)
+    if f is None:
+        raise TypeError(f"not an IR node this table knows: {cls.__name__}")
     table[cls] = f
     return f
 
 
 def children(e: ir.Expr) -> tuple[ir.Expr, ...]:
-    return (_CHILDREN.get(e.__class__) or _lookup(_CHILDREN, e.__class__))(e)
+    return (_CHILDREN.get(e.__class__) or by_class(_CHILDREN, e.__class__, _none))(e)
 
 
 def expressions(e: ir.Expr) -> Iterator[ir.Expr]:
@@ -44,7 +52,7 @@ def expressions(e: ir.Expr) -> Iterator[ir.Expr]:
     while stack:
         x = pop()
         yield x
-        kids = (table.get(x.__class__) or _lookup(table, x.__class__))(x)
+        kids = (table.get(x.__class__) or by_class(table, x.__class__, _none))(x)
         if kids:  # (most nodes are leaves)
             push(reversed(kids))
 
@@ -73,7 +81,7 @@ _STATEMENT_EXPRESSIONS: dict[type, Callable[[ir.Stmt], tuple[ir.Expr, ...]]] = {
 
 
 def statement_expressions(s: ir.Stmt) -> tuple[ir.Expr, ...]:
-    return (_STATEMENT_EXPRESSIONS.get(s.__class__) or _lookup(_STATEMENT_EXPRESSIONS, s.__class__))(s)
+    return (_STATEMENT_EXPRESSIONS.get(s.__class__) or by_class(_STATEMENT_EXPRESSIONS, s.__class__, _none))(s)
 
 
 def body_expressions(body: list[ir.Stmt]) -> Iterator[ir.Expr]:
