@@ -5,25 +5,22 @@ front end (parse, modules) -> checker -> IR. Backends and the runtime take it fr
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
 from shaderkit.check.checker import Checker, OptionDecl
 from shaderkit.diagnostics import Diagnostic, DiagnosticSink, ShaderkitError, Span
 from shaderkit.frontend.modules import ModuleSet, load_program_modules
 from shaderkit.ir.nodes import Program
+from shaderkit.passes import tree_pass
 
 
 def _guarded(fn, path: str):
     """Hostile input (deep nesting) must end in a diagnostic, never a RecursionError."""
-    old = sys.getrecursionlimit()
-    sys.setrecursionlimit(max(old, 20000))
     try:
-        return fn()
+        with tree_pass():
+            return fn()
     except RecursionError:
         raise ShaderkitError([Diagnostic("E005", "program nested too deeply", Span(path, 1, 1, 1, 1))]) from None
-    finally:
-        sys.setrecursionlimit(old)
 
 
 def load_modules(text: str, path: str, include: list[str] | None = None) -> ModuleSet:

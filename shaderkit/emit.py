@@ -2,11 +2,11 @@
 
 from __future__ import annotations
 
-import sys
 from dataclasses import dataclass
 
 from shaderkit.backends.common import Emitted
 from shaderkit.ir.nodes import EntryPoint, Program, Stage
+from shaderkit.passes import tree_pass
 
 GLSL_TARGETS = ("glsl330", "glsl450", "gles300")
 TEXT_TARGETS = (*GLSL_TARGETS, "wgsl")
@@ -32,14 +32,8 @@ def supports(target: str, entry: EntryPoint) -> bool:
 
 def emit_target(program: Program, target: str) -> list[Output]:
     """Every file `target` makes for `program` (one variant)."""
-    # The writers recurse once per operand: a chain the checker accepted (up to MAX_CHAIN
-    # operands) must not hit Python's default limit of 1000 frames.
-    old = sys.getrecursionlimit()
-    sys.setrecursionlimit(max(old, 20000))
-    try:
+    with tree_pass():  # the writers recurse once per operand
         return _emit(program, target)
-    finally:
-        sys.setrecursionlimit(old)
 
 
 def _emit(program: Program, target: str) -> list[Output]:

@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import keyword
 import pprint
-import sys
 from dataclasses import dataclass, replace
 from typing import Any
 
@@ -39,6 +38,7 @@ from shaderkit.ir.types import (
     component_kind,
 )
 from shaderkit.ir.walk import body_expressions, children, expressions, statement_expressions, statements
+from shaderkit.passes import tree_pass
 from shaderkit.targets import load_table
 
 __all__ = ["emit_numpy"]
@@ -61,14 +61,8 @@ def emit_numpy(program: ir.Program, hoist: bool = True) -> Emitted:
     `<entry>_body` function holding each entry's code, and an `ENTRY_POINTS` table.
     `hoist`: inline small helpers called in loops and move loop invariants out of loops
     (`numpy_opt`; the values are bit for bit the same either way)."""
-    # Expressions are trees the writer walks recursively; a long operator chain (the front
-    # end accepts 2000 operands) is that deep, as the compiler's own walk is.
-    old = sys.getrecursionlimit()
-    sys.setrecursionlimit(max(old, 20000))
-    try:
+    with tree_pass():  # the writer walks expressions recursively, as the compiler does
         return _ModuleWriter(optimise(program) if hoist else program).emit()
-    finally:
-        sys.setrecursionlimit(old)
 
 
 # ---------------------------------------------------------------------------------------------

@@ -33,6 +33,7 @@ from typing import Any
 import numpy as np
 
 from shaderkit.backends.common import Emitted
+from shaderkit.passes import tree_pass
 from shaderkit.runtime.inputs import (  # noqa: F401  (re-exported: the helpers used to live here)
     _common_lead,
     _instance_for,
@@ -59,12 +60,8 @@ def load_module(emitted: Emitted, name: str) -> types.ModuleType:
     mod = types.ModuleType(name)
     mod.__file__ = filename
     mod.__emitted__ = emitted  # type: ignore[attr-defined]
-    limit = sys.getrecursionlimit()
-    sys.setrecursionlimit(max(limit, 20000))  # long operator chains compile to deep ASTs
-    try:
+    with tree_pass():  # long operator chains compile to deep ASTs
         code = compile(text, filename, "exec")
-    finally:
-        sys.setrecursionlimit(limit)
     # Dataclass-like machinery (NamedTuple) looks the module up by name while executing.
     prev = sys.modules.get(name)
     sys.modules[name] = mod
