@@ -1,6 +1,6 @@
 """Compile speed: a 150-line effect to all four text targets, warm; a cold `shaderkit compile`.
 
-Run: python bench/bench_compile.py [--runs N]
+Run: python bench/bench_compile.py [--runs N] [--instructions]
 Targets (issue 2): warm compile < 15 ms median; cold process < 400 ms wall.
 "Warm" is a warm process compiling the text: parse included (the first row). The row with the
 parsed module cached by content, and parsing alone, are shown for where the time goes.
@@ -10,19 +10,24 @@ where PYTHONDONTWRITEBYTECODE is set and writes nothing into the checkout), and 
 bytecode (every module compiled from source, what PYTHONDONTWRITEBYTECODE=1 does to a checkout).
 Baselines measured in the same run: parsing alone (warm), and `python -c pass` (cold start).
 Each cold row gives the wall time and the process's CPU time (user + sys, steadier than wall
-on a loaded machine).
+on a loaded machine). --instructions adds each warm stage's CPU instruction count (valgrind's
+callgrind): times on this shared machine vary by 10-20% from run to run, the counts by none, so
+they show what a change did.
 """
 
 from __future__ import annotations
 
 import argparse
 import os
+import re
 import resource
+import shutil
 import statistics
 import subprocess
 import sys
 import tempfile
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 from timing import median_ms  # bench/timing.py (this script's folder is on the path)
@@ -48,50 +53,80 @@ def median_child_ms(cmd: list[str], runs: int, env: dict[str, str]) -> tuple[flo
     return statistics.median(walls), statistics.median(cpus)
 
 
-def main() -> None:
-    ap = argparse.ArgumentParser()
-    ap.add_argument("--runs", type=int, default=30)
-    ap.add_argument("--cold-runs", type=int, default=7)
-    args = ap.parse_args()
-
+def stages(text: str, path: str) -> dict[str, Callable[[], object]]:
+    """The measured pieces: the whole warm compile from text, parsing, checking, and the four
+    emitters with the check that feeds them (a fresh program each time: emitters keep
+    per-program analyses on it)."""
     from shaderkit.compiler import check_program, load_modules
     from shaderkit.emit import emit_target
     from shaderkit.frontend import parser
 
-    text = EFFECT.read_text()
-    lines = len(text.splitlines())
-
-    def compile_all() -> None:  # source text -> four targets; the parsed module is cached by content
-        program = check_program(load_modules(text, str(EFFECT)))
+    def compile_cached() -> None:  # source text -> four targets; the parsed module is cached by content
+        program = check_program(load_modules(text, path))
         for t in TARGETS:
             emit_target(program, t)
 
-    def compile_all_uncached() -> None:
+    def compile_from_text() -> None:
         parser._MODULE_CACHE.clear()
-        compile_all()
+        compile_cached()
 
-    def parse_only() -> None:
+    def parse() -> None:
         parser._MODULE_CACHE.clear()
-        parser.parse_module(text, str(EFFECT))
+        parser.parse_module(text, path)
 
-    modules = load_modules(text, str(EFFECT))
-    program = check_program(modules)
+    modules = load_modules(text, path)
 
-    def check_only() -> None:
+    def check() -> None:
         check_program(modules)
 
-    def emit_only() -> None:  # (a fresh program: emitters keep per-program analyses on it)
+    def check_emit() -> None:
         p = check_program(modules)
         for t in TARGETS:
             emit_target(p, t)
 
-    compile_all()  # warm up imports, the grammar and the caches
-    warm = median_ms(compile_all, args.runs)
-    uncached = median_ms(compile_all_uncached, args.runs)
-    parse = median_ms(parse_only, args.runs)
-    check = median_ms(check_only, args.runs)
-    emit = median_ms(emit_only, args.runs) - check
-    assert program.entry_points
+    compile_from_text()  # warm up imports, the grammar and the caches
+    return {"compile": compile_from_text, "compile_cached": compile_cached, "parse": parse,
+            "check": check, "check_emit": check_emit}
+
+
+def count_instructions(stage: str) -> int | None:
+    """CPU instructions of one `stage` run, counted by valgrind's callgrind: the same code gives
+    the same count whatever else the machine runs (runs of 1 and 6 subtracted: startup cancels)."""
+    if shutil.which("valgrind") is None:
+        return None
+    counts = []
+    for repeat in (1, 6):
+        cmd = ["valgrind", "--tool=callgrind", "--callgrind-out-file=/dev/null", sys.executable,
+               __file__, "--child", stage, "--repeat", str(repeat)]
+        run = subprocess.run(cmd, capture_output=True, text=True, check=True,
+                             env=os.environ | {"PYTHONHASHSEED": "0"})
+        counts.append(int(re.search(r"Collected : (\d+)", run.stderr).group(1)))
+    return (counts[1] - counts[0]) // 5
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--runs", type=int, default=30)
+    ap.add_argument("--cold-runs", type=int, default=7)
+    ap.add_argument("--instructions", action="store_true",
+                    help="also count each stage's CPU instructions with valgrind (deterministic; ~2 min)")
+    ap.add_argument("--child", help=argparse.SUPPRESS)  # run one stage --repeat times (under valgrind)
+    ap.add_argument("--repeat", type=int, default=1, help=argparse.SUPPRESS)
+    args = ap.parse_args()
+
+    text = EFFECT.read_text()
+    lines = len(text.splitlines())
+    run = stages(text, str(EFFECT))
+    if args.child:
+        for _ in range(args.repeat):
+            run[args.child]()
+        return
+
+    uncached = median_ms(run["compile"], args.runs)
+    warm = median_ms(run["compile_cached"], args.runs)
+    parse = median_ms(run["parse"], args.runs)
+    check = median_ms(run["check"], args.runs)
+    emit = median_ms(run["check_emit"], args.runs) - check
 
     exe = Path(sys.executable).parent / "shaderkit"
     with tempfile.TemporaryDirectory() as out, tempfile.TemporaryDirectory() as pyc:
@@ -117,6 +152,13 @@ def main() -> None:
     print(f"{'  baseline: `python -c pass`':<50} {py:>8.1f}ms {py_cpu:>7.1f}ms")
     print(f"ratios: compile/parse {uncached / parse:.2f}x, "
           f"cold/python-startup {cold / py:.2f}x (cpu {cold_cpu / py_cpu:.2f}x)")
+    if args.instructions:
+        counts = {stage: count_instructions(stage) for stage in ("compile", "parse", "check", "check_emit")}
+        if counts["compile"] is None:
+            print("instructions: valgrind not found")
+            return
+        counts["emitters"] = counts.pop("check_emit") - counts["check"]
+        print("instructions per run (callgrind): " + ", ".join(f"{k} {v / 1e6:.1f}M" for k, v in counts.items()))
 
 if __name__ == "__main__":
     main()
