@@ -4,22 +4,33 @@ depth bound fused into one loop over one regular expression built from the gramm
 lark's own pipeline (its lexer, a line counter, `PythonIndenter`, our bound check: a generator
 layer each) gives the same tokens, positions included (tests/test_lexer.py compares the two on
 every library effect and on generated programs); this one does a few C calls and one Python step
-per token. It is lazy, like lark's: an error at a token is raised only when the parser asks for
-that token, so a syntax error earlier in the file is still the one reported.
+per token. An error stops it, but is only raised when the parser gets to that place, as with
+lark's lazy lexer: a syntax error earlier in the file is still the one reported.
 """
 
 from __future__ import annotations
 
 import re
-from collections.abc import Iterator
+from collections.abc import Callable, Iterable, Iterator
 
 from lark import Token
 from lark.exceptions import UnexpectedCharacters
 from lark.indenter import DedentError
+from lark.lexer import TerminalDef as Terminal
+
+# `re`'s own parser (CPython 3.11+), for the first characters of each terminal (`_first_chars`)
+try:
+    from re import _compiler as _re_compiler
+    from re import _constants as _re_constants
+    from re import _parser as _re_parser
+except ImportError:  # each terminal may start with any character: no dispatch
+    _re_compiler = _re_constants = _re_parser = None
 
 _OPEN = frozenset({"LPAR", "LSQB", "LBRACE"})
 _CLOSE = frozenset({"RPAR", "RSQB", "RBRACE"})
 _TAB_LEN = 8  # lark's PythonIndenter
+_ASCII = [chr(i) for i in range(128)]
+_ASCII_SET = frozenset(_ASCII)
 
 
 class TooDeep(Exception):
@@ -64,41 +75,60 @@ class Lexer:
         blank = f"(?:{conf.terminals_by_name[blank_name].pattern.to_regexp()})?" if blank_name else ""
 
         # Each alternative is the terminal's pattern, then an empty group named after it (the last
-        # group closed: `lastindex` is the terminal, and where the group is the token ends), then
+        # group closed: `lastgroup` is the terminal, and where the group is the token ends), then
         # the blanks after it. With the group around the pattern, as lark writes it, `re` enters
         # every alternative to fail it; one that starts with a literal or a set is skipped on its
         # first character.
-        def scanner(blank: str) -> re.Pattern:
+        def scanner(blank: str, kept: Iterable[Terminal] = scanned) -> re.Pattern:
             return re.compile("|".join(f"(?:{t.pattern.to_regexp()})(?P<{t.name}>)"
-                                       + (blank if t.name not in ignore else "") for t in scanned))
+                                       + (blank if t.name not in ignore else "") for t in kept))
 
         rx = scanner(blank)
         if blank and any((m := rx.match(c + "x")) is None or m.lastgroup != blank_name for c in " \t\f"):
-            rx = scanner("")  # another terminal starts with a blank: blanks are tokens of their own
+            blank = ""  # another terminal starts with a blank: blanks are tokens of their own
+            rx = scanner(blank)
         self._match = rx.match
-        self._types: list[str | None] = [None] * (rx.groups + 1)
-        for name, index in rx.groupindex.items():
-            self._types[index] = name
+        # `re` tries the alternatives in turn, and enters the ones it can't skip on their first
+        # character (~40 of them, a group each): per ASCII first character, a scanner of only the
+        # alternatives that can start with it, in the same order (so the same one wins).
+        firsts = [_first_chars(t.pattern.to_regexp()) for t in scanned]
+        by_alternatives: dict[tuple[int, ...], Callable] = {}
+        self._by_first: dict[str, Callable] = {}
+        for c in _ASCII:
+            kept = tuple(i for i, first in enumerate(firsts) if first is None or c in first)
+            if kept:  # (none: the full scanner, which fails there too)
+                if kept not in by_alternatives:
+                    by_alternatives[kept] = scanner(blank, [scanned[i] for i in kept]).match
+                self._by_first[c] = by_alternatives[kept]
         self._keywords = keywords
         self._allowed = {t.name for t in scanned} - ignore
         self._max_nesting = max_nesting
 
-
     def tokens(self, text: str) -> Iterator[Token]:
-        match, types, keywords, ignore = self._match, self._types, self._keywords, self._ignore
+        """The tokens of `lex`, then its error raised."""
+        tokens, error = self.lex(text)
+        yield from tokens
+        if error is not None:
+            raise error
+
+    def lex(self, text: str) -> tuple[list[Token], Exception | None]:
+        """The tokens of `text` through `$END`; or those before the first error, and the error
+        (`UnexpectedCharacters`, `DedentError` or `TooDeep`), to raise where the parser gets to it."""
+        by_first, full, keywords, ignore = self._by_first.get, self._match, self._keywords, self._ignore
         bound, opening, closing = self._max_nesting, _OPEN, _CLOSE
         new = str.__new__
         pos, line, line_start, end_of_text = 0, 1, 0, len(text)
         paren, levels = 0, [0]
         too_deep = False  # paren > bound or len(levels) > bound: raised at the next token, as lark's chain did
-        tok = shown = None  # the last token scanned, the last one yielded
+        tok = None  # the last token scanned
+        out: list[Token] = []
+        append = out.append
         while pos < end_of_text:
-            m = match(text, pos)
+            m = by_first(text[pos], full)(text, pos)
             if m is None:
-                raise UnexpectedCharacters(text, pos, line, pos - line_start + 1, allowed=self._allowed)
-            i = m.lastindex
-            typ = types[i]
-            end = m.end(i)
+                return out, UnexpectedCharacters(text, pos, line, pos - line_start + 1, allowed=self._allowed)
+            typ = m.lastgroup
+            end = m.end(typ)
             value = text[pos:end]
             start_line, start_col = line, pos - line_start + 1
             if "\n" in value:
@@ -119,30 +149,28 @@ class Lexer:
                 if paren > 0:
                     continue
                 if too_deep:
-                    raise TooDeep(tok)
-                shown = tok
-                yield tok
+                    return out, TooDeep(tok)
+                append(tok)
                 indent_str = value.rsplit("\n", 1)[1]
                 indent = indent_str.count(" ") + indent_str.count("\t") * _TAB_LEN
                 if indent > levels[-1]:
                     levels.append(indent)
-                    shown = Token.new_borrow_pos("_INDENT", indent_str, tok)
+                    indent_tok = Token.new_borrow_pos("_INDENT", indent_str, tok)
                     if len(levels) > bound:
-                        raise TooDeep(shown)
-                    yield shown
+                        return out, TooDeep(indent_tok)
+                    append(indent_tok)
                 else:
                     while indent < levels[-1]:
                         levels.pop()
-                        shown = Token.new_borrow_pos("_DEDENT", indent_str, tok)
-                        yield shown
+                        append(Token.new_borrow_pos("_DEDENT", indent_str, tok))
                     if indent != levels[-1]:
-                        raise DedentError(f"Unexpected dedent to column {indent}. Expected dedent to {levels[-1]}")
+                        expected = levels[-1]
+                        return out, DedentError(f"Unexpected dedent to column {indent}. Expected dedent to {expected}")
                 too_deep = len(levels) > bound
                 continue
             if too_deep:
-                raise TooDeep(tok)
-            shown = tok
-            yield tok
+                return out, TooDeep(tok)
+            append(tok)
             if typ in opening:
                 paren += 1
                 too_deep = paren > bound
@@ -150,13 +178,70 @@ class Lexer:
                 paren -= 1
         while len(levels) > 1:
             levels.pop()
-            shown = Token.new_borrow_pos("_DEDENT", "", tok) if tok else Token("_DEDENT", "", 0, 0, 0, 0, 0, 0)
-            yield shown
+            append(Token.new_borrow_pos("_DEDENT", "", tok) if tok else Token("_DEDENT", "", 0, 0, 0, 0, 0, 0))
         # what lark's parser appends: the end, at the last token it was given, or (as lark does
         # for a last token whose text is empty, a dedent) at the start of the file
-        yield Token.new_borrow_pos("$END", "", shown) if shown else Token("$END", "", 0, 1, 1)
+        last = out[-1] if out else None
+        append(Token.new_borrow_pos("$END", "", last) if last else Token("$END", "", 0, 1, 1))
+        return out, None
 
 
 def _is_blanks(pattern: str) -> bool:
     rx = re.compile(pattern)
     return bool(rx.fullmatch(" \t\f")) and not (rx.match("\n") or rx.match("x"))
+
+
+def _first_chars(pattern: str) -> frozenset[str] | None:
+    """The ASCII characters a match of `pattern` can start with (a non-ASCII one may too). None
+    where it can match the empty string, or uses what the analysis doesn't read: any character."""
+    try:
+        parsed = _re_parser.parse(pattern)
+        chars, empty = _first(parsed.data, parsed.state.flags)
+    except Exception:  # noqa: BLE001 - `re`'s internals differ: no first-character dispatch
+        return None
+    return None if chars is None or empty else frozenset(chars)
+
+
+def _first(items: list, flags: int) -> tuple[set[str] | None, bool]:
+    """The first characters of a parsed sequence (None: any), and whether it can match empty."""
+    out: set[str] = set()
+    for op, av in items:
+        chars, empty = _first_op(op, av, flags)
+        if chars is None:
+            return None, True
+        out |= chars
+        if not empty:
+            return out, False
+    return out, True
+
+
+def _first_op(op, av, flags: int) -> tuple[set[str] | None, bool]:
+    c = _re_constants
+    if op is c.LITERAL and not flags & c.SRE_FLAG_IGNORECASE:
+        return {chr(av)} & _ASCII_SET, False
+    if op in (c.LITERAL, c.NOT_LITERAL, c.IN, c.ANY):  # one character: ask `re` which ones
+        single = _re_parser.SubPattern(_re_parser.State(), [(op, av)])
+        match = _re_compiler.compile(single, flags).match
+        return {ch for ch in _ASCII if match(ch)}, False
+    if op is c.SUBPATTERN:  # a group, with its own flags
+        _, add, remove, items = av
+        return _first(items, (flags | add) & ~remove)
+    if op is c.ATOMIC_GROUP:
+        return _first(av, flags)
+    if op is c.BRANCH:
+        out: set[str] = set()
+        any_empty = False
+        for items in av[1]:
+            chars, empty = _first(items, flags)
+            if chars is None:
+                return None, True
+            out |= chars
+            any_empty |= empty
+        return out, any_empty
+    if op in (c.MAX_REPEAT, c.MIN_REPEAT, c.POSSESSIVE_REPEAT):
+        low, _, items = av
+        chars, empty = _first(items, flags)
+        return chars, empty or low == 0
+    if op in (c.AT, c.ASSERT, c.ASSERT_NOT):  # anchors and lookarounds match no character
+        return set(), True
+    return None, True  # back references, conditionals ...

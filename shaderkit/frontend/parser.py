@@ -273,9 +273,13 @@ def _fast() -> tuple[Lexer, _Table] | None:
 
 def _tokens(lexer: Lexer, src: str) -> Iterator[Token]:
     tokens = lexer.tokens(src)
-    if "match" in src or "case" in src:  # the soft keywords' pass costs a step per token
+    if _has_soft_keywords(src):
         tokens = _soft_keywords(tokens)
     return tokens
+
+
+def _has_soft_keywords(src: str) -> bool:
+    return "match" in src or "case" in src  # (the soft keywords' pass costs a step per token)
 
 
 class _LexerError:
@@ -295,11 +299,16 @@ def _parse(src: str):
     lexer, table = fast
     # All tokens first, then the parse: 1 ms faster for 150 lines than the parser pulling each
     # token from the lexer's generator (measured; two deep loops interleaved run slower)
-    tokens: list = []
-    try:
-        tokens.extend(_tokens(lexer, src))
-    except (UnexpectedCharacters, DedentError, TooDeep) as e:
-        tokens.append(_LexerError(e))
+    if _has_soft_keywords(src):  # the pass reads a line ahead: a lexer error in it comes first
+        tokens: list = []
+        try:
+            tokens.extend(_soft_keywords(lexer.tokens(src)))
+        except (UnexpectedCharacters, DedentError, TooDeep) as e:
+            tokens.append(_LexerError(e))
+    else:
+        tokens, error = lexer.lex(src)
+        if error is not None:
+            tokens.append(_LexerError(error))
     return table.parse(tokens)
 
 
