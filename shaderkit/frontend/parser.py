@@ -192,8 +192,8 @@ def _builder(f: Callable) -> Callable:
 
 
 class _Table:
-    """lark's LALR table for the grammar, in the form one loop reads fastest: per state, a
-    terminal or rule name maps to the state to shift to (an int) or to a reduction
+    """lark's LALR table for the grammar, in the form one loop reads fastest: per state (a list
+    index), a terminal or rule name maps to the state to shift to (an int) or to a reduction
     (its length, the name it reduces to, lark's callback for it: our `_Builder`'s method)."""
 
     def __init__(self, lark: Lark):
@@ -203,9 +203,9 @@ class _Table:
         self.end = table.end_states["file_input"]
         # keyed by identity: lark's `Rule` hashes and compares in Python (deep `__eq__`)
         reductions: dict[int, tuple] = {}
-        self.states: dict[int, dict[str, int | tuple]] = {}
+        self.states: list[dict[str, int | tuple]] = [{} for _ in range(max(table.states) + 1)]
         for state, actions in table.states.items():
-            row: dict[str, int | tuple] = {}
+            row = self.states[state]
             for term, (action, arg) in actions.items():
                 if action is Shift:
                     row[term] = arg
@@ -213,44 +213,48 @@ class _Table:
                 r = reductions.get(id(arg))
                 if r is None:
                     size, callback = len(arg.expansion), inner.callbacks[arg]
-                    if size == 1 and type(callback) is ExpandSingleChild:
-                        callback = None  # a `?rule` with one child hands it up: no call at all
+                    if size == 1 and type(callback) is ExpandSingleChild and arg.origin.name != "file_input":
+                        callback = None  # a `?rule` with one child hands it up: no call, no end
                     else:
                         callback = _direct(callback)
                     r = reductions[id(arg)] = (size, arg.origin.name, callback)
                 row[term] = r
-            self.states[state] = row
 
     def parse(self, tokens: Iterable[Token]):
         """lark's LALR loop (`lalr_parser_state.feed_token`) over our table, with the same
         results; `tokens` ends with `$END`."""
         states, end = self.states, self.end
-        state_stack = [self.start]
-        value_stack: list = []
+        state = self.start
+        below: list[int] = []  # the states under `state`: one per value on the stack
+        values: list = []
         for tok in tokens:
             typ = tok.type
             while True:
-                act = states[state_stack[-1]].get(typ)
-                if act.__class__ is int:
-                    state_stack.append(act)
-                    value_stack.append(tok)
+                try:
+                    act = states[state][typ]
+                except KeyError:
+                    raise self._unexpected(state, tok) from None
+                if type(act) is int:
+                    below.append(state)
+                    values.append(tok)
+                    state = act
                     break
-                if act is None:
-                    raise self._unexpected(state_stack[-1], tok)
                 size, origin, callback = act
                 if callback is None:  # only the state changes
-                    state_stack[-1] = states[state_stack[-2]][origin]
+                    state = states[below[-1]][origin]
+                    continue
+                if size:
+                    children = values[-size:]
+                    del values[-size:]
+                    if size > 1:
+                        del below[1 - size:]
+                    values.append(callback(children))
                 else:
-                    if size:
-                        children = value_stack[-size:]
-                        del state_stack[-size:]
-                        del value_stack[-size:]
-                    else:
-                        children = []
-                    value_stack.append(callback(children))
-                    state_stack.append(states[state_stack[-1]][origin])
-                if state_stack[-1] == end:
-                    return value_stack[-1]
+                    values.append(callback([]))
+                    below.append(state)
+                state = states[below[-1]][origin]
+                if state == end:
+                    return values[-1]
         raise AssertionError("the token stream ended without `$END`")
 
     def _unexpected(self, state: int, tok: Token) -> Exception:
