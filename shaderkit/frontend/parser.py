@@ -373,12 +373,13 @@ _PRECEDENCE = {"|": 1, "^": 2, "&": 3, "<<": 4, ">>": 4, "+": 5, "-": 5,
 
 def _start(c) -> tuple[int, int] | None:
     """Where the first positioned thing in `c` starts: a token, a node with a span, a span, or a list."""
-    if c.__class__ is Token:
+    kind = type(c)
+    if kind is Token:
         return (c.line, c.column) if c.line is not None else None
     span = getattr(c, "span", None)
-    if span.__class__ is Span:
+    if type(span) is Span:
         return span.line, span.col
-    if c.__class__ is Span:
+    if kind is Span:
         return c.line, c.col
     if isinstance(c, (list, tuple)):
         for x in c:
@@ -392,12 +393,13 @@ def _start(c) -> tuple[int, int] | None:
 
 def _end(c) -> tuple[int, int] | None:
     """Where the last positioned thing in `c` ends."""
-    if c.__class__ is Token:
+    kind = type(c)
+    if kind is Token:
         return _token_end(c) if c.line is not None else None
     span = getattr(c, "span", None)
-    if span.__class__ is Span:
+    if type(span) is Span:
         return span.end_line, span.end_col
-    if c.__class__ is Span:
+    if kind is Span:
         return c.end_line, c.end_col
     if isinstance(c, (list, tuple)):
         for x in reversed(c):
