@@ -78,3 +78,33 @@ def test_first_characters(pattern: str, chars: str | None) -> None:
 @pytest.mark.parametrize("pattern", ["a*", "(?:x|)", r"\b", "(?=a)", r"(a)?\1b"])
 def test_a_pattern_that_may_match_nothing_or_is_not_understood_may_start_anywhere(pattern: str) -> None:
     assert lexer._first_chars(pattern) is None
+
+
+def test_a_run_of_hand_up_reductions_ends_where_lark_steps_it_to() -> None:
+    """Each (terminal, state below) of every one-step run gives the state lark reaches by
+    reducing one rule at a time (its own table, its gotos)."""
+    _, table = parser._fast()
+    lark_states = parser._parser().parser.parser.parser.parse_table.states
+    below_of: dict[int, set[int]] = {}
+    for below, actions in lark_states.items():
+        for _, target in actions.values():
+            if isinstance(target, int):
+                below_of.setdefault(target, set()).add(below)
+
+    def hands_up(state: int, term: str) -> bool:
+        act = table.states[state].get(term)
+        return type(act) is tuple and act[2] is None
+
+    checked = 0
+    for state, row in enumerate(table.states):
+        for term, act in row.items():
+            if not hands_up(state, term):
+                continue
+            for below in below_of.get(state, ()):
+                end = state
+                while hands_up(end, term):
+                    _, rule = lark_states[end][term]
+                    end = lark_states[below][rule.origin.name][1]
+                assert act[1][below] == end
+                checked += 1
+    assert checked > 1000

@@ -191,10 +191,31 @@ def _builder(f: Callable) -> Callable:
     return f
 
 
+class _HandUps(dict):
+    """A run of reductions that only hand their one child up (`?rule`s: ~40% of the parser's
+    steps on effects) changes the state alone, each to where the state below goes on the rule;
+    the state below stays. So the run is one step: per state below, the state it ends in, found
+    on the first need (a terminal and a rule have one: the grammar has ~20,000 such entries in
+    all, a file meets a few hundred)."""
+
+    def __init__(self, states: list[dict], term: str, rule: str):
+        super().__init__()
+        self.states, self.term, self.rule = states, term, rule
+
+    def __missing__(self, below: int) -> int:
+        gotos = self.states[below]
+        end = gotos[self.rule]
+        while type(nxt := self.states[end].get(self.term)) is tuple and nxt[2] is None:
+            end = gotos[nxt[1].rule]
+        self[below] = end
+        return end
+
+
 class _Table:
     """lark's LALR table for the grammar, in the form one loop reads fastest: per state (a list
     index), a terminal or rule name maps to the state to shift to (an int) or to a reduction
-    (its length, the name it reduces to, lark's callback for it: our `_Builder`'s method)."""
+    (its length, the name it reduces to, lark's callback for it: our `_Builder`'s method), or
+    to a run of reductions that only hand a child up (1, the state it ends in per state below, None)."""
 
     def __init__(self, lark: Lark):
         inner = lark.parser.parser.parser  # lark's LALR `_Parser`: its table and its callbacks
@@ -203,6 +224,7 @@ class _Table:
         self.end = table.end_states["file_input"]
         # keyed by identity: lark's `Rule` hashes and compares in Python (deep `__eq__`)
         reductions: dict[int, tuple] = {}
+        hand_ups: dict[tuple[str, str], tuple] = {}
         self.states: list[dict[str, int | tuple]] = [{} for _ in range(max(table.states) + 1)]
         for state, actions in table.states.items():
             row = self.states[state]
@@ -218,6 +240,11 @@ class _Table:
                     else:
                         callback = _direct(callback)
                     r = reductions[id(arg)] = (size, arg.origin.name, callback)
+                if r[2] is None:  # where the run ends depends on the terminal, not on the state
+                    key = (term, r[1])
+                    if key not in hand_ups:
+                        hand_ups[key] = (1, _HandUps(self.states, term, r[1]), None)
+                    r = hand_ups[key]
                 row[term] = r
 
     def parse(self, tokens: Iterable[Token]):
@@ -240,8 +267,8 @@ class _Table:
                     state = act
                     break
                 size, origin, callback = act
-                if callback is None:  # only the state changes
-                    state = states[below[-1]][origin]
+                if callback is None:  # a run of hand-ups: only the state changes (`_HandUps`)
+                    state = origin[below[-1]]
                     continue
                 if size:
                     children = values[-size:]
