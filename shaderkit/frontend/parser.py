@@ -445,7 +445,8 @@ def _token_end(t: Token) -> tuple[int, int]:
 
 class _Builder:
     """Turns the parser's reductions into `ast` nodes: lark calls one method per rule, with the
-    rule's children, while it parses (no syntax tree is built first)."""
+    rule's children, while it parses (no syntax tree is built first). A token's text is read as
+    its `value`, the plain `str` the lexer matched (`str(tok)` builds a copy of it)."""
 
     def __init__(self, path: str):
         self.path = path
@@ -552,13 +553,13 @@ class _Builder:
 
     def funcdef(self, c):
         name, params, returns, body = c
-        return ast.FunctionDef(str(name), params or [], returns, body, [], self._span(c), _tok_span(self.path, name))
+        return ast.FunctionDef(name.value, params or [], returns, body, [], self._span(c), _tok_span(self.path, name))
 
     def parameters(self, c):
         return list(c)
 
     def param(self, c):
-        return ast.Param(str(c[0]), c[1], c[2], self._span(c))
+        return ast.Param(c[0].value, c[1], c[2], self._span(c))
 
     def star_param(self, c):
         return ast.Param("*", None, None, self._span(c))
@@ -566,7 +567,7 @@ class _Builder:
     def classdef(self, c):
         name, arguments, body = c
         args, kws = arguments if arguments is not None else ([], [])
-        return ast.ClassDef(str(name), args, kws, body, [], self._span(c), _tok_span(self.path, name))
+        return ast.ClassDef(name.value, args, kws, body, [], self._span(c), _tok_span(self.path, name))
 
     def decorated(self, c):
         target = c[-1]
@@ -639,16 +640,16 @@ class _Builder:
             right_run = runs.pop()
             left = operands.pop()
             level_l, count_l = runs.pop()
-            level = prec[op]
+            level = prec[op.value]
             if right_run[1] > MAX_CHAIN:  # the right operand's run is complete
                 raise _ChainTooLong(right.span)
-            operands.append(ast.BinOp(str(op), left, right, left.span.to(right.span), _tok_span(path, op)))
+            operands.append(ast.BinOp(op.value, left, right, left.span.to(right.span), _tok_span(path, op)))
             runs.append((level, count_l + 1 if level_l == level else 2))
 
         for i in range(1, len(c), 2):
             op = c[i]
-            level = prec[op]
-            while ops and prec[ops[-1]] >= level:
+            level = prec[op.value]  # (a token as the key would compare with `Token.__eq__`, in Python)
+            while ops and prec[ops[-1].value] >= level:
                 reduce()
             level_l, count_l = runs[-1]
             if level_l != level and count_l > MAX_CHAIN:  # the left operand's run is complete
@@ -663,7 +664,7 @@ class _Builder:
         return operands[-1]
 
     def unary(self, c):
-        return ast.UnaryOp(str(c[0]), c[1], self._span(c))
+        return ast.UnaryOp(c[0].value, c[1], self._span(c))
 
     def power(self, c):
         base, _, exp = c
@@ -681,7 +682,7 @@ class _Builder:
         return args, kws
 
     def kwarg(self, c):
-        return ast.Keyword(str(c[0]), c[1], self._span(c))
+        return ast.Keyword(c[0].value, c[1], self._span(c))
 
     def getitem(self, c):
         span = self._span(c)
@@ -693,14 +694,14 @@ class _Builder:
         return c[0]
 
     def getattr(self, c):
-        return ast.Attribute(c[0], str(c[1]), self._span(c), _tok_span(self.path, c[1]))
+        return ast.Attribute(c[0], c[1].value, self._span(c), _tok_span(self.path, c[1]))
 
     def name(self, c):
-        return ast.Name(str(c[0]), _tok_span(self.path, c[0]))
+        return ast.Name(c[0].value, _tok_span(self.path, c[0]))
 
     def number(self, c):
         tok = c[0]
-        written = str(tok)
+        written = tok.value
         text = written.replace("_", "") if "_" in written else written
         span = _tok_span(self.path, tok)
         try:
