@@ -120,30 +120,29 @@ class Lexer:
         pos, line, line_start, end_of_text = 0, 1, 0, len(text)
         paren, levels = 0, [0]
         too_deep = False  # paren > bound or len(levels) > bound: raised at the next token, as lark's chain did
-        tok = None  # the last token scanned
+        tok = None  # the last token scanned (not an ignored one)
         out: list[Token] = []
         append = out.append
         while pos < end_of_text:
             m = by_first(text[pos], full)(text, pos)
             if m is None:
                 return out, UnexpectedCharacters(text, pos, line, pos - line_start + 1, allowed=self._allowed)
-            typ = m.lastgroup
-            end = m.end(typ)
+            name = m.lastgroup
+            end = m.end(name)
             value = text[pos:end]
-            start_line, start_col = line, pos - line_start + 1
+            kw = keywords.get(name)
+            typ = name if kw is None else kw.get(value, name)
+            t = new(Token, value)  # (made for an ignored one too: they are rare, blanks go with the token before)
+            t.type, t.value, t.start_pos, t.end_pos = typ, value, pos, end
+            t.line, t.column = line, pos - line_start + 1
             if "\n" in value:
                 line += value.count("\n")
                 line_start = pos + value.rindex("\n") + 1
-            if typ in ignore:
-                pos = m.end()
-                continue
-            kw = keywords.get(typ)
-            if kw is not None:
-                typ = kw.get(value, typ)
-            tok = new(Token, value)
-            tok.type, tok.value, tok.start_pos, tok.end_pos = typ, value, pos, end
-            tok.line, tok.column, tok.end_line, tok.end_column = start_line, start_col, line, end - line_start + 1
+            t.end_line, t.end_column = line, end - line_start + 1
             pos = m.end()
+            if name in ignore:
+                continue
+            tok = t
             # Python's indenter: newlines inside brackets vanish; a line's indent opens or closes blocks
             if typ == "_NEWLINE":
                 if paren > 0:
