@@ -153,6 +153,9 @@ def _direct(callback: Callable) -> Callable:
                 items.append(c[last])
                 return build(items)
             return append
+        if not trailing and [pick[1:] for pick in picks] == [(False, 0), (True, 0)]:
+            first, rest = picks[0][0], picks[1][0]
+            return lambda c: build([c[first], *c[rest]])  # an item, then a repetition's: `x ("," x)*`
 
         def filtered(c: list) -> object:
             out: list = []
