@@ -1,5 +1,6 @@
 """The tokens lark's parser reads, in one pass: lark's basic lexer, Python's indenter and the
-depth bound fused into one loop over one regular expression built from the grammar's terminals.
+depth bound fused into one loop over a regular expression built from the grammar's terminals
+(per first character, one of only the terminals that can start there).
 
 lark's own pipeline (its lexer, a line counter, `PythonIndenter`, our bound check: a generator
 layer each) gives the same tokens, positions included (tests/test_lexer.py compares the two on
