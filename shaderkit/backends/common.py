@@ -1,16 +1,21 @@
-"""What every backend returns, and the line writer they share."""
+"""What every backend returns, the line writer they share, and their per-program analyses."""
 
 from __future__ import annotations
 
 import math
 import struct
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from functools import cache
+from typing import TypeVar
 
 from shaderkit.diagnostics import Span
+from shaderkit.ir import nodes as ir
 from shaderkit.ir.scalars import f32
+from shaderkit.ir.walk import BodyFacts, body_facts
 
 _DOUBLE = struct.Struct("<d")
+_T = TypeVar("_T")
 
 
 @dataclass
@@ -78,3 +83,17 @@ def _shortest_float32(bits: bytes) -> tuple[float, str]:
         if f32(float(text)) == v:
             return v, text
     raise AssertionError(f"no 9-digit decimal reads back as {v!r}")  # unreachable for a float32
+
+
+def per_program(program: ir.Program, key: tuple, compute: Callable[[], _T]) -> _T:
+    """`compute()`, once per program and `key`: analyses that every target, profile and entry
+    point of one compile asks for alike (the IR is not changed once checked)."""
+    cache = program.__dict__.setdefault("_emit_analysis", {})
+    if key not in cache:
+        cache[key] = compute()
+    return cache[key]
+
+
+def facts_of(program: ir.Program, body: list[ir.Stmt]) -> BodyFacts:
+    """`body_facts` of one of `program`'s function or entry bodies, walked once per program."""
+    return per_program(program, ("facts", id(body)), lambda: body_facts(body))

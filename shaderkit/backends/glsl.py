@@ -14,9 +14,8 @@ from collections.abc import Callable, Collection, Iterable
 from dataclasses import dataclass, fields, is_dataclass
 from enum import Enum
 from functools import cache
-from typing import TypeVar
 
-from shaderkit.backends.common import Emitted, Writer, shortest_float32
+from shaderkit.backends.common import Emitted, Writer, facts_of, per_program, shortest_float32
 from shaderkit.diagnostics import Diagnostic, ShaderkitError, Span
 from shaderkit.ir import nodes as ir
 from shaderkit.ir.layout import layout
@@ -31,10 +30,8 @@ from shaderkit.ir.types import (
     Vector,
     kind_of,
 )
-from shaderkit.ir.walk import body_expressions, by_class, statements
+from shaderkit.ir.walk import BodyFacts, by_class, statements
 from shaderkit.targets import load_table
-
-_T = TypeVar("_T")
 
 __all__ = ["PROFILES", "emit_glsl", "emit_glsl_all", "glsl_identifier", "glsl_name"]
 
@@ -211,17 +208,8 @@ def _span(s: Span | None) -> Span | None:
     return None if s is None or s.line <= 0 else s  # (NO_SPAN's line is 0)
 
 
-def _local_names(params: Iterable[str], body: list[ir.Stmt]) -> list[str]:
-    names = list(params)
-    for s in statements(body):
-        if isinstance(s, ir.Declare):
-            names.append(s.name)
-        elif isinstance(s, ir.ForRange):
-            names.append(s.var)
-    for e in body_expressions(body):
-        if isinstance(e, (ir.Local, ir.StageInput)):
-            names.append(e.name)
-    return names
+def _local_names(params: Iterable[str], facts: BodyFacts) -> list[str]:
+    return [*params, *facts.declared, *facts.reads]
 
 
 def _root_local(target: ir.Expr) -> str | None:
@@ -263,15 +251,6 @@ def _collect_struct(t: Type, seen: set[str], out: list[StructType]) -> None:
         out.append(t)  # after its field types: dependencies first
 
 
-def _per_program(program: ir.Program, key: tuple, compute: Callable[[], _T]) -> _T:
-    """Analyses that don't depend on the profile, computed once per program: the three
-    profiles (and every entry point) share them, which halves emitting all of them."""
-    cache = program.__dict__.setdefault("_glsl_analysis", {})
-    if key not in cache:
-        cache[key] = compute()
-    return cache[key]
-
-
 def _reach(program: ir.Program, entry: ir.EntryPoint) -> _Reach:
     funcs = [program.function(n) for n in entry.functions]
     bodies = [f.body for f in funcs] + [entry.body]
@@ -279,7 +258,7 @@ def _reach(program: ir.Program, entry: ir.EntryPoint) -> _Reach:
     helpers: set[tuple[str, Type]] = set()
 
     def use(t: Type) -> None:
-        if not isinstance(t, StructType) or t.name in used:  # (called for every expression)
+        if not isinstance(t, StructType) or t.name in used:
             return
         found: list[StructType] = []
         _collect_struct(t, set(used), found)
@@ -294,19 +273,13 @@ def _reach(program: ir.Program, entry: ir.EntryPoint) -> _Reach:
         use(entry.input.type)
     use(entry.return_type)
     for body in bodies:
-        for s in statements(body):
-            if isinstance(s, ir.Declare):
-                use(s.type)
-        for e in body_expressions(body):
-            use(e.type)
-            if (
-                isinstance(e, ir.Binary)
-                and e.op in (ir.BinaryOp.FLOOR_DIV, ir.BinaryOp.FLOOR_MOD)
-                and kind_of(e.type) is Kind.INT
-            ):
-                name = "floor_div" if e.op is ir.BinaryOp.FLOOR_DIV else "floor_mod"
-                helpers.add((name, e.type))
-                helpers.add((name, INT))  # vector overloads call the scalar one
+        facts = facts_of(program, body)
+        for t in facts.structs:
+            use(t)
+        for op, t in facts.int_floor_ops:
+            name = "floor_div" if op is ir.BinaryOp.FLOOR_DIV else "floor_mod"
+            helpers.add((name, t))
+            helpers.add((name, INT))  # vector overloads call the scalar one
     # Program order (dependencies first), then any the program's list lacks. A uniform block's
     # struct is never declared: the block itself is its type, and GLSL rejects both names.
     order: list[StructType] = []
@@ -730,11 +703,11 @@ class _GlslWriter:
         self.p = program
         self.e = entry
         self.d = d
-        self.reach = _per_program(program, ("reach", entry.name), lambda: _reach(program, entry))
+        self.reach = per_program(program, ("reach", entry.name), lambda: _reach(program, entry))
         wrapper = {"out_color": "out_color"} if entry.stage is ir.Stage.FRAGMENT else {}
         if entry.stage is ir.Stage.COMPUTE:
             wrapper = {"out_data": "out_data", "OutData": "OutData"}
-        self.g = _per_program(program, ("globals", entry.name, d.body_key),
+        self.g = per_program(program, ("globals", entry.name, d.body_key),
                               lambda: _name_globals(d, program, entry, self.reach, wrapper))
         self.w = Writer()
 
@@ -782,7 +755,7 @@ class _GlslWriter:
         prof = self.d.profile
         for name in self.e.uniforms:
             b = self.p.uniform_block(name)
-            offsets, _ = _per_program(self.p, ("std140", b.name),
+            offsets, _ = per_program(self.p, ("std140", b.name),
                                       lambda b=b: layout([f.type for f in b.fields], "std140"))
             if offsets != [f.std140_offset for f in b.fields]:
                 raise ValueError(f"uniform block {b.name}: IR std140 offsets disagree with GLSL's std140")
@@ -869,7 +842,7 @@ class _GlslWriter:
     def function(self, fn: _Fn) -> None:
         """The function's text: written for the first profile, the same lines for the others."""
         key = ("function", self.e.name, fn.name, id(fn.body), self.d.body_key)
-        lines = _per_program(self.p, key, lambda: self._function_lines(fn))
+        lines = per_program(self.p, key, lambda: self._function_lines(fn))
         self.w.extend(lines)
 
     def _function_lines(self, fn: _Fn) -> tuple[list[str], list[Span | None]]:
@@ -884,7 +857,7 @@ class _GlslWriter:
         # A local must not hide a module-level name the body may use, nor a GLSL built-in
         # function (the writer itself calls some the user never wrote: `clamp` for `saturate`).
         reserved = self.d.module_reserved
-        names = _per_program(self.p, ("locals", id(fn.body)), lambda: _local_names([n for n, _ in fn.params], fn.body))
+        names = _local_names([n for n, _ in fn.params], facts_of(self.p, fn.body))
         taken = set(reserved) | self.g.visible()
         locals_ = _assign(names, reserved, taken)
         body = _BodyWriter(self.d, self.g, locals_, self.w, taken)

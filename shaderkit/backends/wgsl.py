@@ -28,7 +28,7 @@ from functools import cache
 from pathlib import Path
 from typing import Any, NamedTuple
 
-from shaderkit.backends.common import Emitted, Writer, shortest_float32
+from shaderkit.backends.common import Emitted, Writer, facts_of, shortest_float32
 from shaderkit.diagnostics import NO_SPAN, Span
 from shaderkit.ir.layout import wgsl_align_size
 from shaderkit.ir.nodes import (
@@ -79,7 +79,7 @@ from shaderkit.ir.types import (
     VoidType,
     width,
 )
-from shaderkit.ir.walk import by_class, expressions, statements
+from shaderkit.ir.walk import BodyFacts, by_class, expressions, lvalue_root, statements
 from shaderkit.targets import load_table
 
 __all__ = ["emit_wgsl", "wgsl_interface_names", "wgsl_name_is_free", "wgsl_type"]
@@ -259,20 +259,12 @@ def _locals_in(e: Expr) -> Iterator[str]:
     return (x.name for x in expressions(e) if isinstance(x, Local))
 
 
-def _lvalue_root(t: Expr) -> str | None:
-    while isinstance(t, (FieldAccess, Swizzle, Index)):
-        t = t.base
-    if isinstance(t, (Local, StageInput)):
-        return t.name
-    return None
-
-
 def _assigned_in(body: list[Stmt]) -> set[str]:
     """Roots of every assignment in `body` (nested blocks included)."""
     out: set[str] = set()
     for s in statements(body):
         if isinstance(s, Assign):
-            root = _lvalue_root(s.target)
+            root = lvalue_root(s.target)
             if root is not None:
                 out.add(root)
     return out
@@ -300,12 +292,9 @@ class _Scopes:
     assigned: set[str]  # every assigned root (params included)
 
 
-def _analyze(body: list[Stmt], params: list[str]) -> _Scopes:
-    declared_types: dict[str, Type] = {}
-    for s in statements(body):
-        if isinstance(s, Declare):
-            declared_types.setdefault(s.name, s.type)
-    assigned = _assigned_in(body)
+def _analyze(body: list[Stmt], params: list[str], facts: BodyFacts) -> _Scopes:
+    declared_types = facts.declared_types
+    assigned = set(facts.assigned)
     hoisted: set[str] = set()
     redeclared: set[int] = set()
     decls: list[Declare] = []
@@ -314,18 +303,16 @@ def _analyze(body: list[Stmt], params: list[str]) -> _Scopes:
     def visible(name: str) -> bool:
         return any(name in scope for scope in stack)
 
-    def read(e: Expr | None) -> None:
-        if e is None:
-            return
-        for name in _locals_in(e):
+    def read(s: Stmt) -> None:
+        for name in facts.local_reads[id(s)]:
             if name in declared_types and not visible(name):
                 hoisted.add(name)  # read outside the block that declared it
 
     def block(stmts: list[Stmt], extra: set[str] | None = None) -> None:
         stack.append(set(extra or ()))
         for s in stmts:
+            read(s)
             if isinstance(s, Declare):
-                read(s.value)
                 decls.append(s)
                 if visible(s.name):
                     # Python has one variable per name per function: a second declaration
@@ -334,22 +321,13 @@ def _analyze(body: list[Stmt], params: list[str]) -> _Scopes:
                     assigned.add(s.name)
                 else:
                     stack[-1].add(s.name)
-            elif isinstance(s, Assign):
-                read(s.target)
-                read(s.value)
             elif isinstance(s, If):
-                read(s.cond)
                 block(s.then)
                 block(s.orelse)
             elif isinstance(s, ForRange):
-                read(s.start)
-                read(s.stop)
                 block(s.body, {s.var})
             elif isinstance(s, While):
-                read(s.cond)
                 block(s.body)
-            elif isinstance(s, Return):
-                read(s.value)
         stack.pop()
 
     block(body)
@@ -807,15 +785,11 @@ class _FnWriter:
         self.body = body
         self.return_type = return_type
         self.w = Writer()
-        self.scopes = _analyze(body, [p[0] for p in params])
+        facts = facts_of(mod.p, body)
+        self.scopes = _analyze(body, [p[0] for p in params], facts)
         self.names = _Names(mod.names.taken)
         self.params: list[tuple[str, str, Type, Span]] = []  # (wgsl param, local, type, span)
-        wanted = [p[0] for p in params]
-        for s in statements(body):
-            var = s.name if isinstance(s, Declare) else s.var if isinstance(s, ForRange) else None
-            if var is not None and var not in wanted:
-                wanted.append(var)
-        self.local = self.names.claim_all(wanted)
+        self.local = self.names.claim_all(list(dict.fromkeys([p[0] for p in params] + facts.declared)))
         for name, t, span in params:
             mapped = self.local[name]
             pname = self.names.claim(f"{mapped}_in") if name in self.scopes.assigned else mapped

@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 from collections.abc import Callable, Iterator
+from dataclasses import dataclass
 from typing import TypeVar
 
 from shaderkit.ir import nodes as ir
+from shaderkit.ir.types import Kind, StructType, Type, kind_of
 
 _F = TypeVar("_F", bound=Callable)
 
@@ -103,3 +105,83 @@ def resources(body: list[ir.Stmt]) -> tuple[list[str], list[str], list[str]]:
         elif isinstance(e, ir.Call) and e.function not in calls:
             calls.append(e.function)
     return blocks, textures, calls
+
+
+def lvalue_root(target: ir.Expr) -> str | None:
+    """The variable an assignment to `target` changes: the Local or StageInput under its
+    fields, swizzles and indices (None for anything else)."""
+    while isinstance(target, (ir.FieldAccess, ir.Swizzle, ir.Index)):
+        target = target.base
+    return target.name if isinstance(target, (ir.Local, ir.StageInput)) else None
+
+
+_FLOOR_OPS = (ir.BinaryOp.FLOOR_DIV, ir.BinaryOp.FLOOR_MOD)
+
+
+@dataclass(frozen=True, eq=False)
+class BodyFacts:
+    """What the GLSL and WGSL writers ask of one function body, gathered in one walk of it
+    (`body_facts`): each used to walk the whole body again per analysis, entry and target."""
+
+    declared: list[str]  # Declare names and ForRange variables, in statement order, repeats kept
+    declared_types: dict[str, Type]  # a Declare'd name -> its type at its first Declare
+    reads: list[str]  # Local and StageInput names in `body_expressions` order, each once
+    local_reads: dict[int, list[str]]  # id(statement) -> Local names read by its own expressions
+    assigned: set[str]  # `lvalue_root` of every Assign target
+    structs: list[StructType]  # the Declares' struct types, then the expressions', each once
+    int_floor_ops: set[tuple[ir.BinaryOp, Type]]  # (FLOOR_DIV or FLOOR_MOD, type) on ints
+
+
+def body_facts(body: list[ir.Stmt]) -> BodyFacts:
+    """`BodyFacts` of `body`: its statements once, and each statement's expressions once."""
+    declared: list[str] = []
+    declared_types: dict[str, Type] = {}
+    reads: dict[str, None] = {}
+    local_reads: dict[int, list[str]] = {}
+    assigned: set[str] = set()
+    declared_structs: dict[str, StructType] = {}
+    used_structs: dict[str, StructType] = {}
+    floor_ops: set[tuple[ir.BinaryOp, Type]] = set()
+    names: list[str] = []  # the Local reads of the statement being walked
+    table = _CHILDREN
+
+    def visit(x: ir.Expr) -> None:  # pre-order, as `expressions` (recursion is the faster here)
+        cls, t = x.__class__, x.type  # (the IR's node and type classes have no subclasses)
+        if t.__class__ is StructType and t.name not in used_structs:
+            used_structs[t.name] = t
+        if cls is ir.Local:
+            names.append(x.name)
+            reads[x.name] = None
+        elif cls is ir.StageInput:
+            reads[x.name] = None
+        elif cls is ir.Binary and x.op in _FLOOR_OPS and kind_of(t) is Kind.INT:
+            floor_ops.add((x.op, t))
+        for kid in (table.get(cls) or by_class(table, cls, _none))(x):
+            visit(kid)
+
+    for s in statements(body):
+        if isinstance(s, ir.Declare):
+            declared.append(s.name)
+            declared_types.setdefault(s.name, s.type)
+            if isinstance(s.type, StructType):
+                declared_structs.setdefault(s.type.name, s.type)
+        elif isinstance(s, ir.ForRange):
+            declared.append(s.var)
+        elif isinstance(s, ir.Assign):
+            root = lvalue_root(s.target)
+            if root is not None:
+                assigned.add(root)
+        local_reads[id(s)] = names = []
+        for root in statement_expressions(s):
+            visit(root)
+    for name, t in used_structs.items():
+        declared_structs.setdefault(name, t)
+    return BodyFacts(
+        declared=declared,
+        declared_types=declared_types,
+        reads=list(reads),
+        local_reads=local_reads,
+        assigned=assigned,
+        structs=list(declared_structs.values()),
+        int_floor_ops=floor_ops,
+    )

@@ -1,0 +1,106 @@
+"""The one-walk body analysis the GLSL and WGSL writers share (`walk.body_facts`): on every
+variant of every library effect, the CRT example and the bench effects, each fact equals what
+the separate walks it replaced computed (written out here as they were)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+import shaderkit
+from shaderkit.backends.common import facts_of
+from shaderkit.ir import nodes as ir
+from shaderkit.ir.types import INT, Kind, StructType, Type, Vector, kind_of
+from shaderkit.ir.walk import body_expressions, body_facts, expressions, lvalue_root, statement_expressions, statements
+
+ROOT = Path(__file__).resolve().parent.parent
+EFFECTS = sorted(
+    [p for p in (ROOT / "library").glob("*.py") if not p.name.startswith("_")]
+    + [ROOT / "examples" / "crt.py", *(ROOT / "bench" / "effects").glob("*.py")]
+)
+
+
+def _bodies(path: Path) -> list[tuple[ir.Program, list[ir.Stmt]]]:
+    base = shaderkit.load(path)
+    out = []
+    for values in base.option_space():
+        p = base.variant(**values).program
+        out += [(p, f.body) for f in p.functions] + [(p, e.body) for e in p.entry_points]
+    return out
+
+
+def _declared(body: list[ir.Stmt]) -> list[str]:
+    return [s.name if isinstance(s, ir.Declare) else s.var
+            for s in statements(body) if isinstance(s, (ir.Declare, ir.ForRange))]
+
+
+def _reads(body: list[ir.Stmt]) -> list[str]:
+    names = [e.name for e in body_expressions(body) if isinstance(e, (ir.Local, ir.StageInput))]
+    return list(dict.fromkeys(names))
+
+
+def _structs(body: list[ir.Stmt]) -> list[StructType]:
+    types: list[Type] = [s.type for s in statements(body) if isinstance(s, ir.Declare)]
+    types += [e.type for e in body_expressions(body)]
+    first: dict[str, StructType] = {}
+    for t in types:
+        if isinstance(t, StructType):
+            first.setdefault(t.name, t)
+    return list(first.values())
+
+
+def _floor_ops(body: list[ir.Stmt]) -> set[tuple[ir.BinaryOp, Type]]:
+    return {
+        (e.op, e.type) for e in body_expressions(body)
+        if isinstance(e, ir.Binary) and e.op in (ir.BinaryOp.FLOOR_DIV, ir.BinaryOp.FLOOR_MOD)
+        and kind_of(e.type) is Kind.INT
+    }
+
+
+@pytest.mark.parametrize("path", EFFECTS, ids=lambda p: p.stem)
+def test_body_facts_equal_the_separate_walks(path: Path):
+    bodies = _bodies(path)
+    assert bodies
+    for program, body in bodies:
+        facts = body_facts(body)
+        assert facts.declared == _declared(body)
+        first_types: dict[str, Type] = {}
+        for s in statements(body):
+            if isinstance(s, ir.Declare):
+                first_types.setdefault(s.name, s.type)
+        assert facts.declared_types == first_types
+        assert facts.reads == _reads(body)
+        assert facts.local_reads == {
+            id(s): [x.name for root in statement_expressions(s) for x in expressions(root) if isinstance(x, ir.Local)]
+            for s in statements(body)
+        }
+        assigned = {lvalue_root(s.target) for s in statements(body) if isinstance(s, ir.Assign)}
+        assert facts.assigned == assigned - {None}
+        assert [t.name for t in facts.structs] == [t.name for t in _structs(body)]
+        assert facts.int_floor_ops == _floor_ops(body)
+        assert facts_of(program, body) is facts_of(program, body)  # walked once per program
+
+
+def test_facts_of_a_body_with_every_fact():
+    """A hand-built body where each fact is non-empty (the library has no int `//`, say)."""
+    s = StructType("S", ())
+    ivec2 = ir.Construct(Vector(Kind.INT, 2), (ir.Literal(1, INT), ir.Literal(2, INT)))
+    body: list[ir.Stmt] = [
+        ir.Declare("a", INT, ir.Binary(ir.BinaryOp.FLOOR_DIV, ir.Local("n", INT), ir.Literal(2, INT), INT)),
+        ir.Declare("v", ivec2.type, ir.Binary(ir.BinaryOp.FLOOR_MOD, ivec2, ivec2, ivec2.type)),
+        ir.ForRange("i", ir.Literal(0, INT), ir.Local("a", INT), 1, [
+            ir.Assign(ir.Swizzle(ir.Local("v", ivec2.type), (0,), INT), ir.Local("i", INT)),
+            ir.Declare("a", INT, ir.Local("i", INT)),
+        ]),
+        ir.Declare("s", s, None),
+        ir.Return(ir.StageInput("inp", INT)),
+    ]
+    facts = body_facts(body)
+    assert facts.declared == ["a", "v", "i", "a", "s"]
+    assert facts.declared_types == {"a": INT, "v": ivec2.type, "s": s}
+    assert facts.reads == ["n", "a", "v", "i", "inp"]
+    assert [facts.local_reads[id(x)] for x in statements(body)] == [["n"], [], ["a"], ["v", "i"], ["i"], [], []]
+    assert facts.assigned == {"v"}
+    assert facts.structs == [s]
+    assert facts.int_floor_ops == {(ir.BinaryOp.FLOOR_DIV, INT), (ir.BinaryOp.FLOOR_MOD, ivec2.type)}
