@@ -298,37 +298,33 @@ def _analyze(body: list[Stmt], params: list[str], facts: BodyFacts) -> _Scopes:
     hoisted: set[str] = set()
     redeclared: set[int] = set()
     decls: list[Declare] = []
-    stack: list[set[str]] = [set(params)]
+    visible = set(params)  # the names the enclosing blocks have declared so far
 
-    def visible(name: str) -> bool:
-        return any(name in scope for scope in stack)
-
-    def read(s: Stmt) -> None:
-        for name in facts.local_reads[id(s)]:
-            if name in declared_types and not visible(name):
-                hoisted.add(name)  # read outside the block that declared it
-
-    def block(stmts: list[Stmt], extra: set[str] | None = None) -> None:
-        stack.append(set(extra or ()))
+    def block(stmts: list[Stmt], loop_var: str | None = None) -> None:
+        opened = [loop_var] if loop_var is not None and loop_var not in visible else []
+        visible.update(opened)
         for s in stmts:
-            read(s)
+            for name in facts.local_reads[id(s)]:
+                if name in declared_types and name not in visible:
+                    hoisted.add(name)  # read outside the block that declared it
             if isinstance(s, Declare):
                 decls.append(s)
-                if visible(s.name):
+                if s.name in visible:
                     # Python has one variable per name per function: a second declaration
                     # is an assignment, not a WGSL shadowing declaration.
                     redeclared.add(id(s))
                     assigned.add(s.name)
                 else:
-                    stack[-1].add(s.name)
+                    visible.add(s.name)
+                    opened.append(s.name)
             elif isinstance(s, If):
                 block(s.then)
                 block(s.orelse)
             elif isinstance(s, ForRange):
-                block(s.body, {s.var})
+                block(s.body, s.var)
             elif isinstance(s, While):
                 block(s.body)
-        stack.pop()
+        visible.difference_update(opened)  # out of scope again
 
     block(body)
     mode: dict[int, str] = {}
@@ -365,6 +361,7 @@ class _Module:
         self.entries: dict[str, str] = {}
         self.out_data: dict[str, str] = {}  # WGSL element type -> storage variable
         self.helpers: dict[str, tuple[str, Emitted]] = {}  # key -> (name, text)
+        self.type_names: dict[Type, str] = {}  # `wgsl_type`, once per type: asked for ~every node
         self._claim_names()
 
     # -- naming -------------------------------------------------------------------------------
@@ -416,7 +413,12 @@ class _Module:
     def type(self, t: Type, *, uniform: bool = False) -> str:
         if isinstance(t, StructType):
             return self.struct_names.get(t.name, t.name)
-        return wgsl_type(t, uniform=uniform)
+        if uniform:
+            return wgsl_type(t, uniform=True)
+        spelled = self.type_names.get(t)
+        if spelled is None:
+            spelled = self.type_names[t] = wgsl_type(t)
+        return spelled
 
     def field(self, struct: Type, name: str) -> str:
         if isinstance(struct, StructType):
