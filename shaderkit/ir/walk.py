@@ -143,18 +143,20 @@ def body_facts(body: list[ir.Stmt]) -> BodyFacts:
     used_structs: dict[str, StructType] = {}
     floor_ops: set[tuple[ir.BinaryOp, Type]] = set()
     names: list[str] = []  # the Local reads of the statement being walked
-    table = _CHILDREN
+    table, local, stage_input, binary = _CHILDREN, ir.Local, ir.StageInput, ir.Binary  # (closure cells)
 
     def visit(x: ir.Expr) -> None:  # pre-order, as `expressions` (recursion is the faster here)
         cls, t = x.__class__, x.type  # (the IR's node and type classes have no subclasses)
         if t.__class__ is StructType and t.name not in used_structs:
             used_structs[t.name] = t
-        if cls is ir.Local:
+        if cls is local:
             names.append(x.name)
             reads[x.name] = None
-        elif cls is ir.StageInput:
+            return
+        if cls is stage_input:
             reads[x.name] = None
-        elif cls is ir.Binary and x.op in _FLOOR_OPS and kind_of(t) is Kind.INT:
+            return
+        if cls is binary and x.op in _FLOOR_OPS and kind_of(t) is Kind.INT:
             floor_ops.add((x.op, t))
         for kid in (table.get(cls) or by_class(table, cls, _none))(x):
             visit(kid)
