@@ -462,10 +462,12 @@ class _BodyWriter:
     # -- expressions
 
     def text(self, e: ir.Expr) -> str:
-        return self.expr(e)[0]
+        write = _EXPR_WRITERS.get(e.__class__) or by_class(_EXPR_WRITERS, e.__class__)  # (`expr`, inlined)
+        return write(self, e)[0]
 
     def operand(self, e: ir.Expr, min_prec: int) -> str:
-        s, p = self.expr(e)
+        write = _EXPR_WRITERS.get(e.__class__) or by_class(_EXPR_WRITERS, e.__class__)  # (`expr`, inlined)
+        s, p = write(self, e)
         return f"({s})" if p < min_prec else s
 
     def splat(self, e: ir.Expr, to: Type) -> str:
@@ -544,22 +546,23 @@ class _BodyWriter:
         return f"{self.d.unary[e.op.name]}{x}", UNARY
 
     def binary(self, e: ir.Binary) -> tuple[str, int]:
-        op, kind = e.op, kind_of(e.left.type)
-        floor_op = op in (ir.BinaryOp.FLOOR_DIV, ir.BinaryOp.FLOOR_MOD)
-        if floor_op and kind is Kind.FLOAT:
-            if op is ir.BinaryOp.FLOOR_DIV:
-                quotient = ir.Binary(ir.BinaryOp.DIV, e.left, e.right, e.type)
-                return self.call("floor", [self.text(quotient)]), PRIMARY
-            return self.call("mod", [self.splat(e.left, e.type), self.text(e.right)]), PRIMARY
-        if floor_op and kind is Kind.INT:
-            name = self.g.helpers["floor_div" if op is ir.BinaryOp.FLOOR_DIV else "floor_mod"]
-            return self.call(name, [self.splat(e.left, e.type), self.splat(e.right, e.type)]), PRIMARY
+        op = e.op
+        if op is ir.BinaryOp.FLOOR_DIV or op is ir.BinaryOp.FLOOR_MOD:
+            kind = kind_of(e.left.type)
+            if kind is Kind.FLOAT:
+                if op is ir.BinaryOp.FLOOR_DIV:
+                    quotient = ir.Binary(ir.BinaryOp.DIV, e.left, e.right, e.type)
+                    return self.call("floor", [self.text(quotient)]), PRIMARY
+                return self.call("mod", [self.splat(e.left, e.type), self.text(e.right)]), PRIMARY
+            if kind is Kind.INT:
+                name = self.g.helpers["floor_div" if op is ir.BinaryOp.FLOOR_DIV else "floor_mod"]
+                return self.call(name, [self.splat(e.left, e.type), self.splat(e.right, e.type)]), PRIMARY
         if op is ir.BinaryOp.POW:
             return self.call("pow", [self.text(e.left), self.text(e.right)]), PRIMARY
         if op is ir.BinaryOp.MUL and _is_matrix(e.left.type) and _is_matrix(e.right.type):
             # `*` on two GLSL matrices is the matrix product; the IR's MUL is component-wise.
             return self.call("matrixCompMult", [self.text(e.left), self.text(e.right)]), PRIMARY
-        if op in ir.COMPARISONS and isinstance(e.type, Vector):
+        if isinstance(e.type, Vector) and op in ir.COMPARISONS:  # (hashing an Enum is a Python call)
             fn = self.d.vector_compare[op.name]
             return self.call(fn, [self.text(e.left), self.text(e.right)]), PRIMARY
         spelled, prec = self.d.binary[op.name]  # uint `//` and `%` are the plain operators
