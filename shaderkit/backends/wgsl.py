@@ -99,6 +99,17 @@ def _table() -> dict:
 
 
 @cache
+def _binary_spellings() -> dict[str, tuple[str, str, bool]]:
+    """The table's binary operators: IR spelling -> (WGSL spelling, precedence class, whether
+    WGSL wants both operands of one shape)."""
+    mixed = _table()["capabilities"]["mixed_scalar_vector"]
+    return {
+        op: (spelled, cls, spelled not in mixed or cls in ("shift", "bit", "logic", "rel"))
+        for op, (spelled, cls) in _table()["binary"].items()
+    }
+
+
+@cache
 def _reserved() -> frozenset[str]:
     names = _table()["names"]
     return frozenset(names["keywords"]) | frozenset(names["reserved"])
@@ -156,13 +167,13 @@ def _type_tag(t: Type) -> str:
 def _float_text(value: float) -> str:
     """The shortest decimal that reads back (through f64, as naga does) as the same f32."""
     x = f32(float(value))  # beyond f32's range rounds to infinity, as WGSL would
+    if math.isfinite(x):
+        # repr() of the shortest double spells it as Python would: 240.0, 0.031, 1e-05, 1e+20
+        return repr(float(shortest_float32(x)[1]))
     lit = _table()["literals"]
     if math.isnan(x):
         return lit["nan"]
-    if math.isinf(x):
-        return lit["inf"] if x > 0 else lit["neg_inf"]
-    # repr() of the shortest double spells it as Python would: 240.0, 0.031, 1e-05, 1e+20
-    return repr(float(shortest_float32(x)[1]))
+    return lit["inf"] if x > 0 else lit["neg_inf"]
 
 
 def _int_text(value: int, kind: Kind) -> str:
@@ -235,12 +246,17 @@ def _arg(e: _E) -> str:
     return f"({e.text})" if e.op in _ANGLE_OPS else e.text
 
 
+_new_tuple = tuple.__new__
+
+
 def _primary(text: str) -> _E:
-    return _E(text, P_PRIMARY)
+    # tuple.__new__, not _E(...): a NamedTuple's own __new__ is one more Python call, and
+    # about every other node of a body is written through here
+    return _new_tuple(_E, (text, P_PRIMARY, ""))
 
 
 def _call(fn: str, args: list[_E]) -> _E:
-    return _primary(f"{fn}({', '.join(_arg(a) for a in args)})")
+    return _primary(f"{fn}({', '.join([_arg(a) for a in args])})")
 
 
 def _is_simple(e: Expr) -> bool:
@@ -1108,7 +1124,7 @@ class _FnWriter:
         return _E(f"{spelled}{inner}", P_UNARY)
 
     def binary(self, e: Binary) -> _E:
-        m, op = self.m, e.op
+        op = e.op
         lt, rt = e.left.type, e.right.type
         left, right = self.expr(e.left), self.expr(e.right)
         if op is BinaryOp.FLOOR_DIV:
@@ -1125,14 +1141,8 @@ class _FnWriter:
             special = self.matrix_arith(op, left, right, lt, rt, e.type)
             if special is not None:
                 return special
-        spelled, cls = m.table["binary"][op.value]
-        if spelled not in m.table["capabilities"]["mixed_scalar_vector"] or cls in (
-            "shift",
-            "bit",
-            "logic",
-            "rel",
-        ):
-            # WGSL wants equal shapes here: splat a scalar next to a vector
+        spelled, cls, equal_shapes = _binary_spellings()[op.value]
+        if equal_shapes:  # splat a scalar next to a vector
             shape = lt if isinstance(lt, Vector) else rt
             left, right = self._fit(left, lt, shape), self._fit(right, rt, shape)
         if cls == "shift":
