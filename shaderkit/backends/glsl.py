@@ -726,8 +726,7 @@ class _GlslWriter:
             x, y, z = self.e.workgroup_size
             sizes = f"local_size_x = {x}, local_size_y = {y}, local_size_z = {z}"
             w.line(f"layout({sizes}) in;", _span(self.e.span))
-        for s in self.reach.structs:
-            self.struct(s)
+        self.shared(("structs", self.e.name, self.d.body_key), self.structs)
         self.resources()
         self.interface()
         for kind, t in self.reach.floor_helpers:
@@ -743,6 +742,10 @@ class _GlslWriter:
         return w.finish()
 
     # -- declarations
+
+    def structs(self) -> None:
+        for s in self.reach.structs:
+            self.struct(s)
 
     def struct(self, s: StructType) -> None:
         # StructType carries no span, so struct lines map to no user code.
@@ -842,19 +845,22 @@ class _GlslWriter:
 
     # -- functions
 
-    def function(self, fn: _Fn) -> None:
-        """The function's text: written for the first profile, the same lines for the others."""
-        key = ("function", self.e.name, fn.name, id(fn.body), self.d.body_key)
-        lines = per_program(self.p, key, lambda: self._function_lines(fn))
-        self.w.extend(lines)
+    def shared(self, key: tuple, write: Callable[[], None]) -> None:
+        """The lines `write` writes, written for the first profile and the same lines for the
+        others: `key` holds the dialect's `body_key` (what the text depends on)."""
+        self.w.extend(per_program(self.p, key, lambda: self._lines_of(write)))
 
-    def _function_lines(self, fn: _Fn) -> tuple[list[str], list[Span | None]]:
+    def _lines_of(self, write: Callable[[], None]) -> tuple[list[str], list[Span | None]]:
         w, self.w = self.w, Writer()
         try:
-            self._write_function(fn)
+            write()
             return self.w.lines()
         finally:
             self.w = w
+
+    def function(self, fn: _Fn) -> None:
+        key = ("function", self.e.name, fn.name, id(fn.body), self.d.body_key)
+        self.shared(key, lambda: self._write_function(fn))
 
     def _write_function(self, fn: _Fn) -> None:
         # A local must not hide a module-level name the body may use, nor a GLSL built-in

@@ -1272,9 +1272,10 @@ class _FnWriter:
             fields[str(i)] = _arg(a)
             if isinstance(node, TextureRef):
                 fields[f"s{i}"] = m.textures[node.name][1]
-            fields[f"u{i}"] = (
-                _arg(self._as_u32(node, a, node.type)) if isinstance(node.type, (Scalar, Vector)) else ""
-            )
+            if f"{{u{i}}}" in spec:  # (only texture_size's level is converted)
+                fields[f"u{i}"] = (
+                    _arg(self._as_u32(node, a, node.type)) if isinstance(node.type, (Scalar, Vector)) else ""
+                )
         return _primary(spec.format(*[fields[str(i)] for i in range(len(args))], **fields))
 
     def construct(self, e: Construct) -> _E:
