@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 
 import shaderkit
-from shaderkit.backends.common import facts_of
+from shaderkit.backends.common import FloatTexts, facts_of
 from shaderkit.ir import nodes as ir
 from shaderkit.ir.types import INT, Kind, StructType, Type, Vector, kind_of
 from shaderkit.ir.walk import body_expressions, body_facts, expressions, lvalue_root, statement_expressions, statements
@@ -104,3 +104,10 @@ def test_facts_of_a_body_with_every_fact():
     assert facts.assigned == {"v"}
     assert facts.structs == [s]
     assert facts.int_floor_ops == {(ir.BinaryOp.FLOOR_DIV, INT), (ir.BinaryOp.FLOOR_MOD, ivec2.type)}
+
+
+def test_float_texts_spell_each_bit_pattern_once():
+    calls: list[float] = []
+    texts = FloatTexts(lambda v: calls.append(v) or repr(v))
+    assert [texts(v) for v in (0.0, 1.0, -0.0, 0.0, 1.0, -0.0)] == ["0.0", "1.0", "-0.0", "0.0", "1.0", "-0.0"]
+    assert [repr(v) for v in calls] == ["0.0", "1.0", "-0.0"]  # -0.0 == 0.0, yet spelled apart

@@ -62,6 +62,22 @@ class Writer:
         return Emitted("\n".join(self._lines) + "\n", list(self._spans))
 
 
+class FloatTexts:
+    """One emission's float literal spellings by `spell`, each value spelled once: a body
+    repeats a few values (0.0 and 1.0 above all), and spelling one takes a dozen calls."""
+
+    def __init__(self, spell: Callable[[float], str]) -> None:
+        self._spell = spell
+        self._texts: dict[bytes, str] = {}
+
+    def __call__(self, value: float) -> str:
+        bits = _DOUBLE.pack(value)  # keyed by bit pattern: 0.0 == -0.0, but they print differently
+        text = self._texts.get(bits)
+        if text is None:
+            text = self._texts[bits] = self._spell(value)
+        return text
+
+
 def shortest_float32(value: float) -> tuple[float, str]:
     """`value` rounded to float32, and the fewest significant digits (`%e` text) that read back as it.
 

@@ -15,7 +15,7 @@ from dataclasses import dataclass, fields, is_dataclass
 from enum import Enum
 from functools import cache
 
-from shaderkit.backends.common import Emitted, Writer, facts_of, per_program, shortest_float32
+from shaderkit.backends.common import Emitted, FloatTexts, Writer, facts_of, per_program, shortest_float32
 from shaderkit.diagnostics import Diagnostic, ShaderkitError, Span
 from shaderkit.ir import nodes as ir
 from shaderkit.ir.layout import layout
@@ -398,12 +398,12 @@ def _float_literal(v: float) -> str:
     return f"{sign}{whole}.{frac or '0'}"
 
 
-def _literal(lit: ir.Literal) -> tuple[str, int]:
+def _literal(lit: ir.Literal, spell_float: Callable[[float], str] = _float_literal) -> tuple[str, int]:
     k = kind_of(lit.type)
     if k is Kind.BOOL:
         return ("true" if lit.value else "false"), PRIMARY
     if k is Kind.FLOAT:
-        s = _float_literal(float(lit.value))
+        s = spell_float(float(lit.value))
     elif k is Kind.UINT:
         return f"{int(lit.value) & 0xFFFFFFFF}u", PRIMARY
     elif k is Kind.INT:
@@ -423,12 +423,15 @@ def _literal(lit: ir.Literal) -> tuple[str, int]:
 class _BodyWriter:
     """Writes one function's statements and expressions with a fixed local-name map."""
 
-    def __init__(self, d: Dialect, g: _Globals, locals_: dict[str, str], w: Writer, taken: set[str]):
+    def __init__(
+        self, d: Dialect, g: _Globals, locals_: dict[str, str], w: Writer, taken: set[str], floats: FloatTexts
+    ):
         self.d = d
         self.g = g
         self.locals = locals_
         self.w = w
         self.taken = taken  # for names the writer invents (hoisted loop bounds)
+        self.floats = floats  # the program's float literals, spelled once each
 
     # -- types and values
 
@@ -674,7 +677,7 @@ class _BodyWriter:
 
 
 _EXPR_WRITERS: dict[type, Callable[[_BodyWriter, ir.Expr], tuple[str, int]]] = {
-    ir.Literal: lambda w, e: _literal(e),
+    ir.Literal: lambda w, e: _literal(e, w.floats),
     ir.Local: _BodyWriter._leaf_local,
     ir.StageInput: _BodyWriter._leaf_local,
     ir.UniformRef: _BodyWriter._leaf_uniform,
@@ -869,7 +872,8 @@ class _GlslWriter:
         names = _local_names([n for n, _ in fn.params], facts_of(self.p, fn.body))
         taken = set(reserved) | self.g.visible()
         locals_ = _assign(names, reserved, taken)
-        body = _BodyWriter(self.d, self.g, locals_, self.w, taken)
+        floats = per_program(self.p, ("float literals",), lambda: FloatTexts(_float_literal))
+        body = _BodyWriter(self.d, self.g, locals_, self.w, taken, floats)
         params = ", ".join(f"{self.type(t)} {locals_[n]}" for n, t in fn.params)
         self.w.line()
         self.w.line(f"{self.type(fn.ret)} {fn.name}({params}) {{", fn.span)

@@ -28,7 +28,7 @@ from functools import cache
 from pathlib import Path
 from typing import Any, NamedTuple
 
-from shaderkit.backends.common import Emitted, Writer, facts_of, shortest_float32
+from shaderkit.backends.common import Emitted, FloatTexts, Writer, facts_of, shortest_float32
 from shaderkit.diagnostics import NO_SPAN, Span
 from shaderkit.ir.layout import wgsl_align_size
 from shaderkit.ir.nodes import (
@@ -378,6 +378,7 @@ class _Module:
         self.out_data: dict[str, str] = {}  # WGSL element type -> storage variable
         self.helpers: dict[str, tuple[str, Emitted]] = {}  # key -> (name, text)
         self.type_names: dict[Type, str] = {}  # `wgsl_type`, once per type: asked for ~every node
+        self.float_text = FloatTexts(_float_text)  # the module's float literals, spelled once each
         self._claim_names()
 
     # -- naming -------------------------------------------------------------------------------
@@ -1041,7 +1042,8 @@ class _FnWriter:
 
     def literal(self, e: Literal) -> _E:
         assert isinstance(e.type, Scalar), "literals are scalars"
-        text = _scalar_literal(e.value, e.type.kind)
+        kind = e.type.kind
+        text = self.m.float_text(float(e.value)) if kind is Kind.FLOAT else _scalar_literal(e.value, kind)
         return _E(text, P_UNARY if text.startswith("-") else P_PRIMARY)
 
     def local_ref(self, e: Local | StageInput) -> _E:
