@@ -772,11 +772,7 @@ class _GlslWriter:
             sp = _span(b.span)
             self.w.line()
             self.w.line(f"layout({qual}) uniform {self.g.blocks[b.name]} {{", sp)
-            self.w.indent()
-            fmap = self.g.fields[b.type.name]
-            for f in b.fields:
-                self.w.line(f"{self.type(f.type)} {fmap[f.name]};", _span(f.span) or sp)
-            self.w.dedent()
+            self.shared(("block members", self.e.name, b.name, self.d.body_key), lambda b=b: self.members(b))
             self.w.line(f"}} {self.g.instances[b.name]};", sp)
         if self.e.textures:
             self.w.line()
@@ -784,6 +780,14 @@ class _GlslWriter:
             t = self.p.texture(name)
             qual = f"layout(set = 0, binding = {t.vk_binding}) " if prof.binding_layout else ""
             self.w.line(f"{qual}uniform sampler2D {self.g.textures[t.name]};", _span(t.span))
+
+    def members(self, b: ir.UniformBlock) -> None:
+        """A uniform block's member declarations, indented as inside its braces."""
+        sp, fmap = _span(b.span), self.g.fields[b.type.name]
+        self.w.indent()
+        for f in b.fields:
+            self.w.line(f"{self.type(f.type)} {fmap[f.name]};", _span(f.span) or sp)
+        self.w.dedent()
 
     def interface(self) -> None:
         """Stage inputs and outputs (declarations only; `main` reads and writes them)."""
