@@ -13,7 +13,7 @@ import re
 from collections.abc import Callable, Collection, Iterable
 from dataclasses import dataclass, fields, is_dataclass
 from enum import Enum
-from functools import cache
+from functools import cache, cached_property
 
 from shaderkit.backends.common import Emitted, FloatTexts, Writer, facts_of, per_program, shortest_float32
 from shaderkit.diagnostics import Diagnostic, ShaderkitError, Span
@@ -77,7 +77,7 @@ class Dialect:
     field_words: frozenset[str]
     module_reserved: frozenset[str]  # keywords | functions: what no user name may be
 
-    @property
+    @cached_property  # (part of every key of the shared text)
     def body_key(self) -> tuple[int, ...]:
         """Equal for dialects that name and spell everything inside a function alike (the three
         profiles share these tables): their function text is the same, so it is written once."""
