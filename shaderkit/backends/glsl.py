@@ -585,13 +585,15 @@ class _BodyWriter:
     def compound(self, s: ir.Assign) -> str | None:
         """`x = x op y` as `x op= y` when `op` is a plain GLSL infix operator."""
         v = s.value
-        if not isinstance(v, ir.Binary) or _key(v.left) != _key(s.target) or v.type != s.target.type:
+        if not isinstance(v, ir.Binary):
             return None
         if v.op in (ir.BinaryOp.FLOOR_DIV, ir.BinaryOp.FLOOR_MOD) and kind_of(v.left.type) is not Kind.UINT:
             return None
         if v.op in ir.COMPARISONS or v.op in (ir.BinaryOp.POW, ir.BinaryOp.AND, ir.BinaryOp.OR):
             return None
         if v.op is ir.BinaryOp.MUL and _is_matrix(v.left.type) and _is_matrix(v.right.type):
+            return None
+        if v.type != s.target.type or _key(v.left) != _key(s.target):  # (the structural key last)
             return None
         spelled = self.d.binary[v.op.name][0]
         return f"{self.text(s.target)} {spelled}= {self.text(v.right)};"
