@@ -398,7 +398,7 @@ def _float_literal(v: float) -> str:
     return f"{sign}{whole}.{frac or '0'}"
 
 
-def _literal(lit: ir.Literal, spell_float: Callable[[float], str] = _float_literal) -> tuple[str, int]:
+def _literal(lit: ir.Literal, spell_float: Callable[[float], str]) -> tuple[str, int]:
     k = kind_of(lit.type)
     if k is Kind.BOOL:
         return ("true" if lit.value else "false"), PRIMARY
