@@ -76,6 +76,7 @@ class Dialect:
     functions: frozenset[str]
     field_words: frozenset[str]
     module_reserved: frozenset[str]  # keywords | functions: what no user name may be
+    field_reserved: frozenset[str]  # keywords | field_words: what no struct field may be
 
     @cached_property  # (part of every key of the shared text)
     def body_key(self) -> tuple[int, ...]:
@@ -124,6 +125,7 @@ def _shared_tables() -> dict[str, object]:
     """The tables every profile reads the same way (one set of objects: see `Dialect.body_key`)."""
     t = load_table("glsl")
     keywords, functions = frozenset(t["reserved"]["keywords"]), frozenset(t["reserved"]["functions"])
+    field_words = frozenset(t["reserved"]["fields"])
     return dict(
         types=dict(t["types"]),
         binary={k: (v["op"], v["prec"]) for k, v in t["binary"].items()},
@@ -133,8 +135,9 @@ def _shared_tables() -> dict[str, object]:
         builtins=dict(t["builtins"]),
         keywords=keywords,
         functions=functions,
-        field_words=frozenset(t["reserved"]["fields"]),
+        field_words=field_words,
         module_reserved=keywords | functions,
+        field_reserved=keywords | field_words,
     )
 
 
@@ -165,7 +168,7 @@ def glsl_name(name: str, *, member: bool = False) -> str:
     it (the rule the runtime binds by): an attribute, uniform block, instance or texture, or
     with `member=True` a uniform-block member."""
     d = dialect("glsl450")
-    return glsl_identifier(name, d.keywords | (d.field_words if member else d.functions))
+    return glsl_identifier(name, d.field_reserved if member else d.module_reserved)
 
 
 def _fresh(base: str, taken: set[str]) -> str:
@@ -183,16 +186,18 @@ def _assign_keyed(
     """Deterministic, distinct GLSL names for `(key, user name)` pairs, none in `taken` (which
     grows). Names already legal and free are placed first, so a renamed one never steals a
     user's spelling; a second key wanting a taken name is suffixed."""
-    order = list(dict(wanted).items())
+    order = dict(wanted)
     out: dict[str, str] = {}
-    for key, n in order:
+    for key, n in order.items():
         if n not in taken and glsl_identifier(n, reserved) == n:
             out[key] = n
             taken.add(n)
-    for key, n in order:
+    if len(out) == len(order):  # (the usual case) every name kept: `out` is in `wanted`'s order
+        return out
+    for key, n in order.items():
         if key not in out:
             out[key] = _fresh(glsl_identifier(n, reserved), taken)
-    return {key: out[key] for key, _ in order}
+    return {key: out[key] for key in order}
 
 
 def _assign(names: Iterable[str], reserved: Collection[str], taken: set[str]) -> dict[str, str]:
@@ -357,7 +362,7 @@ def _name_globals(
     structs = _assign([s.name for s in reach.structs], module_reserved, taken)
     functions = _assign([*entry.functions, entry.name], module_reserved, taken)
 
-    field_reserved = d.keywords | d.field_words
+    field_reserved = d.field_reserved
     field_maps: dict[str, dict[str, str]] = {}
     for s in [*reach.structs, *(b.type for b in blocks)]:
         field_maps[s.name] = _assign([f.name for f in s.fields], field_reserved, set(field_reserved))
