@@ -881,7 +881,8 @@ class _GlslWriter:
         # function (the writer itself calls some the user never wrote: `clamp` for `saturate`).
         reserved = self.d.module_reserved
         names = _local_names([n for n, _ in fn.params], facts_of(self.p, fn.body))
-        taken = set(reserved) | self.g.visible()
+        taken = self.g.visible()  # (a new set: one copy of the reserved words, not two)
+        taken |= reserved
         locals_ = _assign(names, reserved, taken)
         floats = per_program(self.p, ("float literals",), lambda: FloatTexts(_float_literal))
         body = _BodyWriter(self.d, self.g, locals_, self.w, taken, floats)
@@ -893,7 +894,8 @@ class _GlslWriter:
 
     def main(self) -> None:
         stage, e, w, g = self.e.stage, self.e, self.w, self.g
-        taken = set(self.d.module_reserved) | g.all()
+        taken = g.all()  # (a new set)
+        taken |= self.d.module_reserved
         entry_fn = g.functions[e.name]
         arg = self.stage_input()
         call = f"{entry_fn}({arg})" if arg is not None else f"{entry_fn}()"
