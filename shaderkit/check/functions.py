@@ -9,6 +9,7 @@ checked once per *specialisation*: the textures and uniform blocks bound to its 
 from __future__ import annotations
 
 from collections.abc import Callable
+from typing import NamedTuple
 
 from shaderkit.check import fold as F
 from shaderkit.check.builtins import BUILTINS, TEXTURE_DEFAULTS, ResolveError, resolve
@@ -747,13 +748,13 @@ class _Var:
     poisoned: bool = False  # its assignment had an error: don't cascade "used before assigned"
 
 
-@dataclass
-class _Ref:
-    order: int
+class _Ref(NamedTuple):
+    """One occurrence of a local name, in program order (a list of them per name)."""
+
     path: tuple
     index: int  # the statement's index in its innermost block
     write: bool
-    stmt: object
+    stmt: ast.Stmt
 
 
 class _Scan:
@@ -762,54 +763,59 @@ class _Scan:
     def __init__(self) -> None:
         self.refs: dict[str, list[_Ref]] = {}
         self.loop_vars: dict[str, list[tuple]] = {}
-        self.order = 0
 
     def block(self, stmts: list[ast.Stmt], path: tuple) -> None:
         for i, s in enumerate(stmts):
             self.stmt(s, path, i)
 
-    def _names(self, e, path, i, write, stmt) -> None:
-        if e is None:
-            return
-        if isinstance(e, ast.Name):
-            self.order += 1
-            self.refs.setdefault(e.id, []).append(_Ref(self.order, path, i, write, stmt))
-            return
-        if write and isinstance(e, ast.Tuple):
-            for el in e.elts:
-                self._names(el, path, i, True, stmt)
-            return
-        if write and isinstance(e, (ast.Attribute, ast.Subscript)):
+    def _reads(self, e: ast.Expr | None, ref: _Ref) -> None:
+        """Note `ref` for every name `e` reads, in source order (an explicit stack: this visits
+        every name and operator of every function)."""
+        refs, children = self.refs, _AST_CHILDREN
+        stack = [e]
+        while stack:
+            x = stack.pop()
+            if x.__class__ is ast.Name:
+                refs.setdefault(x.id, []).append(ref)  # type: ignore[union-attr]
+                continue
+            kids = children.get(x.__class__)
+            if kids is not None:  # (None, and leaves such as numbers, have none)
+                stack.extend(reversed(kids(x)))
+
+    def _writes(self, t: ast.Expr, ref: _Ref, read: _Ref) -> None:
+        if t.__class__ is ast.Name:
+            self.refs.setdefault(t.id, []).append(ref)  # type: ignore[attr-defined]
+        elif t.__class__ is ast.Tuple:
+            for el in t.elts:  # type: ignore[attr-defined]
+                self._writes(el, ref, read)
+        else:
             # `v.x = 1` reads and writes v; it can't be the declaring assignment
-            self._names(e.value, path, i, False, stmt)
-            if isinstance(e, ast.Subscript):
-                self._names(e.index, path, i, False, stmt)
-            return
-        for child in _children(e):
-            self._names(child, path, i, False, stmt)
+            self._reads(t, read)
 
     def stmt(self, s: ast.Stmt, path: tuple, i: int) -> None:
+        read = _Ref(path, i, False, s)  # shared by every name the statement reads
         if isinstance(s, ast.Assign):
-            self._names(s.value, path, i, False, s)
+            self._reads(s.value, read)
+            write = _Ref(path, i, True, s)
             for t in s.targets:
-                self._names(t, path, i, True, s)
+                self._writes(t, write, read)
         elif isinstance(s, ast.AnnAssign):
-            self._names(s.value, path, i, False, s)
-            self._names(s.target, path, i, True, s)
+            self._reads(s.value, read)
+            self._writes(s.target, _Ref(path, i, True, s), read)
         elif isinstance(s, ast.AugAssign):
-            self._names(s.value, path, i, False, s)
-            self._names(s.target, path, i, False, s)
+            self._reads(s.value, read)
+            self._reads(s.target, read)
         elif isinstance(s, (ast.ExprStmt, ast.Return)):
-            self._names(s.value, path, i, False, s)
+            self._reads(s.value, read)
         elif isinstance(s, ast.If):
-            self._names(s.test, path, i, False, s)
+            self._reads(s.test, read)
             self.block(s.body, (*path, (i, "then")))
             self.block(s.orelse, (*path, (i, "else")))
         elif isinstance(s, ast.While):
-            self._names(s.test, path, i, False, s)
+            self._reads(s.test, read)
             self.block(s.body, (*path, (i, "body")))
         elif isinstance(s, ast.For):
-            self._names(s.iter, path, i, False, s)
+            self._reads(s.iter, read)
             if isinstance(s.target, ast.Name):
                 self.loop_vars.setdefault(s.target.id, []).append((*path, (i, "body")))
             self.block(s.body, (*path, (i, "body")))
@@ -827,11 +833,6 @@ _AST_CHILDREN = {  # by the node's class: this runs for every name and operator 
     ast.Tuple: lambda e: list(e.elts),
     ast.List: lambda e: list(e.elts),
 }
-
-
-def _children(e) -> list:
-    f = _AST_CHILDREN.get(e.__class__)
-    return f(e) if f is not None else []
 
 
 def _common_prefix(paths: list[tuple]) -> tuple:
@@ -983,7 +984,7 @@ class FunctionChecker(ExprContext):
                     self.err("E059", f"`{name}` is both a loop variable and assigned elsewhere", outside[0].stmt.span,
                              "use another name for one of them")
                 continue  # writes inside its loop are reported by the assignment itself
-            first = min(refs, key=lambda r: r.order)
+            first = refs[0]
             if not first.write:
                 # read before any assignment in program order: Python's UnboundLocalError
                 self.vars[name] = _Var(None, name)
