@@ -11,6 +11,8 @@ before any backend runs.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
+from typing import Any
 
 from shaderkit.diagnostics import Span
 from shaderkit.ir import nodes as ir
@@ -42,9 +44,11 @@ def _norm(v, kind: Kind):
 
 def value_of(e: ir.Expr):
     """The constant value of `e`, or None when it is not constant."""
-    if isinstance(e, ir.Literal):
-        return e.value
-    if isinstance(e, ir.Construct) and isinstance(e.type, (Vector, Matrix)):
+    # by exact class: the checker builds the IR's own classes, and this runs for every operand
+    cls = e.__class__
+    if cls is ir.Literal:
+        return e.value  # type: ignore[attr-defined]
+    if cls is ir.Construct and e.type.__class__ in (Vector, Matrix):
         if _exact_parts(e):  # (every default and folded constant goes through here)
             return tuple(a.value if isinstance(a, ir.Literal) else value_of(a) for a in e.args)
         parts = [value_of(a) for a in e.args]
@@ -67,9 +71,10 @@ def _exact_parts(e: ir.Construct) -> bool:
 
 
 def is_const(e: ir.Expr) -> bool:
-    if isinstance(e, ir.Literal):
+    cls = e.__class__
+    if cls is ir.Literal:
         return True
-    if isinstance(e, ir.Construct) and isinstance(e.type, (Vector, Matrix)):
+    if cls is ir.Construct and e.type.__class__ in (Vector, Matrix):
         return all(is_const(a) for a in e.args)
     return False
 
@@ -386,23 +391,16 @@ def fold_builtin(e: ir.BuiltinCall) -> ir.Expr:
     return to_ir(r, e.type, e.span)
 
 
+_FOLDERS: dict[type, Callable[[Any], ir.Expr]] = {
+    ir.Binary: fold_binary, ir.Unary: fold_unary, ir.Convert: fold_convert, ir.Swizzle: fold_swizzle,
+    ir.Index: fold_index, ir.Select: fold_select, ir.BuiltinCall: fold_builtin,
+}
+
+
 def fold(e: ir.Expr) -> ir.Expr:
     """`e` with its top node folded when all its operands are constants."""
-    if isinstance(e, ir.Binary):
-        return fold_binary(e)
-    if isinstance(e, ir.Unary):
-        return fold_unary(e)
-    if isinstance(e, ir.Convert):
-        return fold_convert(e)
-    if isinstance(e, ir.Swizzle):
-        return fold_swizzle(e)
-    if isinstance(e, ir.Index):
-        return fold_index(e)
-    if isinstance(e, ir.Select):
-        return fold_select(e)
-    if isinstance(e, ir.BuiltinCall):
-        return fold_builtin(e)
-    return e
+    f = _FOLDERS.get(e.__class__)  # one look-up, not an isinstance per kind of node
+    return f(e) if f is not None else e
 
 
 def zeros(t: Type):
