@@ -15,13 +15,18 @@ _F32 = struct.Struct("<f")
 F32_MAX = 3.4028234663852886e38
 
 
+# past this a float rounds to infinity (half an ulp of F32_MAX above it)
+_F32_LIMIT = F32_MAX * (1 + 2**-25)
+_pack, _unpack = _F32.pack, _F32.unpack
+
+
 def f32(x: float) -> float:
     """`x` rounded to the nearest float32 (infinity when it overflows)."""
+    if -_F32_LIMIT <= x <= _F32_LIMIT:  # (false for NaN): every literal and folded value
+        return _unpack(_pack(x))[0]
     if math.isnan(x) or math.isinf(x):
         return x
-    if abs(x) > F32_MAX * (1 + 2**-25):
-        return math.copysign(math.inf, x)
-    return _F32.unpack(_F32.pack(x))[0]
+    return math.copysign(math.inf, x)
 
 
 def wrap_int(x: int, kind: Kind) -> int:
