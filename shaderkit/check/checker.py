@@ -77,6 +77,9 @@ class OptionDecl:
     span: Span
 
 
+_UNRESOLVED = object()
+
+
 class Namer:
     """Hands out program-wide unique names (functions, structs, textures, uniform instances)."""
 
@@ -116,8 +119,9 @@ class Checker:
     # ---- name resolution ----
     def lookup(self, mod: ModuleInfo, name: str) -> Symbol | None:
         key = (mod.real_path, name)
-        if key in self._symbols:
-            return self._symbols[key]
+        sym = self._symbols.get(key, _UNRESOLVED)
+        if sym is not _UNRESOLVED:  # (None is a result too: an unknown name)
+            return sym  # type: ignore[return-value]
         if key in self._resolving:
             span = mod.decl_spans.get(name)
             if span is not None:

@@ -75,7 +75,10 @@ def is_const(e: ir.Expr) -> bool:
     if cls is ir.Literal:
         return True
     if cls is ir.Construct and e.type.__class__ in (Vector, Matrix):
-        return all(is_const(a) for a in e.args)
+        for a in e.args:  # (a loop, not all() over a generator: most constructs are not constant)
+            if not is_const(a):
+                return False
+        return True
     return False
 
 
@@ -351,9 +354,12 @@ def _dot(a, b):
 
 
 def fold_builtin(e: ir.BuiltinCall) -> ir.Expr:
-    vals = [value_of(a) for a in e.args]
-    if any(v is None for v in vals) or any(isinstance(a, ir.TextureRef) for a in e.args):
-        return e
+    vals = []
+    for a in e.args:  # (a texture has no value either)
+        v = value_of(a)
+        if v is None:
+            return e  # the usual case: stop at the first argument that isn't constant
+        vals.append(v)
     name = e.name
     try:
         if name in _COMPONENTWISE:

@@ -8,6 +8,7 @@ checked once per *specialisation*: the textures and uniform blocks bound to its 
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from typing import NamedTuple
 
@@ -173,18 +174,21 @@ class ExprContext:
 
     def _unify_literals(self, a: ir.Expr, b: ir.Expr) -> tuple[ir.Expr, ir.Expr]:
         """An int literal next to a float/uint operand takes that operand's kind."""
-        ka, kb = _kind(a.type), _kind(b.type)
-        if _is_int_literal(a) and kb in (Kind.FLOAT, Kind.UINT):
-            a = self._adapt_literal(a, Scalar(kb)) or a  # type: ignore[arg-type]
-        elif _is_int_literal(b) and ka in (Kind.FLOAT, Kind.UINT):
-            b = self._adapt_literal(b, Scalar(ka)) or b  # type: ignore[arg-type]
+        if _is_int_literal(a):  # (then a's kind is int: b can't adapt to it)
+            kb = _kind(b.type)
+            if kb in (Kind.FLOAT, Kind.UINT):
+                a = self._adapt_literal(a, Scalar(kb)) or a  # type: ignore[arg-type]
+        elif _is_int_literal(b):
+            ka = _kind(a.type)
+            if ka in (Kind.FLOAT, Kind.UINT):
+                b = self._adapt_literal(b, Scalar(ka)) or b  # type: ignore[arg-type]
         return a, b
 
     # ---- leaves ----
     def x_Number(self, e: ast.Number) -> ir.Expr:
         if e.is_float:
             f = f32(float(e.value))
-            if f in (float("inf"), float("-inf")):
+            if math.isinf(f):
                 self.bail("E041", f"float literal `{_short(e.text)}` is out of range for a 32-bit float", e.span)
             return ir.Literal(f, FLOAT, e.span)
         v = int(e.value)
@@ -762,6 +766,7 @@ class _Scan:
 
     def __init__(self) -> None:
         self.refs: dict[str, list[_Ref]] = {}
+        self.written: set[str] = set()  # the names with a write among their references
         self.loop_vars: dict[str, list[tuple]] = {}
 
     def block(self, stmts: list[ast.Stmt], path: tuple) -> None:
@@ -785,6 +790,7 @@ class _Scan:
     def _writes(self, t: ast.Expr, ref: _Ref, read: _Ref) -> None:
         if t.__class__ is ast.Name:
             self.refs.setdefault(t.id, []).append(ref)  # type: ignore[attr-defined]
+            self.written.add(t.id)  # type: ignore[attr-defined]
         elif t.__class__ is ast.Tuple:
             for el in t.elts:  # type: ignore[attr-defined]
                 self._writes(el, ref, read)
@@ -975,7 +981,7 @@ class FunctionChecker(ExprContext):
         for name, refs in scan.refs.items():
             if name in self.vars:  # parameters are declared already
                 continue
-            if not any(r.write for r in refs):
+            if name not in scan.written:
                 continue
             if name in scan.loop_vars:
                 loops = scan.loop_vars[name]
