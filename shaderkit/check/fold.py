@@ -118,9 +118,10 @@ def to_ir(v, t: Type, span: Span) -> ir.Expr:
         return ir.Literal(_norm(v, t.kind), t, span)
     if isinstance(t, Vector):
         s = t.scalar
-        return ir.Construct(t, tuple(to_ir(v[i], s, span) for i in range(t.size)), span)
+        return ir.Construct(t, tuple([to_ir(v[i], s, span) for i in range(t.size)]), span)
     assert isinstance(t, Matrix)
-    return ir.Construct(t, tuple(to_ir(v[c], t.column, span) for c in range(t.size)), span)
+    col = t.column
+    return ir.Construct(t, tuple([to_ir(v[c], col, span) for c in range(t.size)]), span)
 
 
 def splat(v, t: Type):

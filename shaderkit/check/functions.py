@@ -82,6 +82,9 @@ def _is_int_literal(e: ir.Expr) -> bool:
     return isinstance(e, ir.Literal) and e.type == INT
 
 
+_NOT_NUMERIC = (None, Kind.BOOL)  # what `_kind` gives for a type that is not `is_numeric`
+
+
 def _kind(t: Type) -> Kind | None:
     if isinstance(t, (Scalar, Vector)):
         return t.kind
@@ -396,13 +399,13 @@ class ExprContext:
             return self._power(a, b, span, op_span)
         if op == "@":
             return self._matmul(a, b, span, op_span)
-        if not ta.is_numeric or not tb.is_numeric:
-            bad = ta if not ta.is_numeric else tb
+        ka, kb = _kind(ta), _kind(tb)
+        if ka in _NOT_NUMERIC or kb in _NOT_NUMERIC:  # (`is_numeric`, from the kinds needed anyway)
+            bad = ta if ka in _NOT_NUMERIC else tb
             hint = "use `and` / `or` for bools" if bad == BOOL and op in "&|" else None
             self.bail("E048", f"can't {_OPWORDS[op]} `{ta}` and `{tb}`", op_span,
                       hint or (f"`{bad}` is not a number" if isinstance(bad, (Scalar, Vector)) else None))
-        ka, kb = _kind(ta), _kind(tb)
-        if isinstance(ta, Matrix) or isinstance(tb, Matrix):
+        if ta.__class__ is Matrix or tb.__class__ is Matrix:
             return self._matrix_arith(op, a, b, span, op_span)
         if ka != kb:
             hint = "convert explicitly, e.g. `float(i)`" if Kind.FLOAT in (ka, kb) else "convert with `int()`/`uint()`"
@@ -411,7 +414,7 @@ class ExprContext:
         if wa != wb and wa != 1 and wb != 1:
             self.bail("E048", f"can't {_OPWORDS[op]} `{ta}` and `{tb}`: different sizes", op_span)
         n = max(wa, wb)
-        rt = _shape(ka, n)  # type: ignore[arg-type]
+        rt = ta if wa == n else tb  # the wider operand's type (one kind): no new type built
         if op in ("&", "|", "^", "<<", ">>"):
             if ka not in (Kind.INT, Kind.UINT):
                 self.bail("E048", f"`{op}` needs int or uint operands, found `{ta}` and `{tb}`", op_span)
@@ -687,6 +690,9 @@ class ExprContext:
             if isinstance(want, TextureType):
                 if not isinstance(a, ir.TextureRef):
                     self.bail("E055", f"`{b.name}` needs a texture", span)
+                coerced.append(a)
+                continue
+            if a.type == want:  # the usual case: nothing to splat, adapt or convert
                 coerced.append(a)
                 continue
             if isinstance(want, Vector) and isinstance(a.type, Scalar) or (_is_int_literal(a) and isinstance(
