@@ -281,16 +281,16 @@ class ExprContext:
             self.bail("E044", f"a scalar `{t}` has no component `{attr}`", span,
                       f"make a vector first: `vec{len(attr)}(x)`" if 1 < len(attr) <= 4 else None)
         for letters in SWIZZLE_SETS:
-            if all(ch in letters for ch in attr):
+            if not attr.strip(letters):  # every character is one of `letters`
                 if not 1 <= len(attr) <= 4:
                     self.bail("E044", f"swizzle `.{attr}` has more than 4 components", span)
-                idx = tuple(letters.index(ch) for ch in attr)
+                idx = tuple(map(letters.index, attr))
                 if max(idx) >= n:
                     bad = attr[[i >= n for i in idx].index(True)]
                     self.bail("E044", f"`{t}` has no component `{bad}`", span,
                               f"`{t}` has components {letters[:n]}")
                 return idx
-        if all(ch in "xyzwrgba" for ch in attr):
+        if not attr.strip("xyzwrgba"):
             self.bail("E044", f"swizzle `.{attr}` mixes xyzw and rgba", span)
         self.bail("E044", f"`{t}` has no field `{attr}`", span,
                   f"components are {SWIZZLE_SETS[0][:n]} or {SWIZZLE_SETS[1][:n]}")
@@ -1012,9 +1012,11 @@ class FunctionChecker(ExprContext):
 
     def block(self, stmts: list[ast.Stmt], path: tuple) -> list[ir.Stmt]:
         out: list[ir.Stmt] = []
+        points = self._decl_points
+        placeholders = False  # a Declare of this block may be left without a type (then dropped)
         for i, s in enumerate(stmts):
             pending = []
-            for name, direct in self._decl_points.get((path, i), []):
+            for name, direct in points.get((path, i), ()):
                 var = self.vars[name]
                 if direct and self._is_plain_assign(s, name):
                     var.declare = ir.Declare(var.name, VOID, None, s.span)  # the statement fills it in
@@ -1024,11 +1026,14 @@ class FunctionChecker(ExprContext):
                 var.declare = d
                 out.append(d)
                 pending.append((var, d))
+                placeholders = True
             out.extend(self.stmt(s, path, i))
             for var, d in pending:
                 if var.type is not None:
                     d.type = var.type
                     self.use_struct(var.type)
+        if not placeholders:  # (the statements' own Declares have their types)
+            return out
         return [s for s in out if not (isinstance(s, ir.Declare) and isinstance(s.type, VoidType))]
 
     @staticmethod
@@ -1038,8 +1043,14 @@ class FunctionChecker(ExprContext):
         return isinstance(s, ast.AnnAssign) and isinstance(s.target, ast.Name) and s.target.id == name
 
     def stmt(self, s: ast.Stmt, path: tuple, i: int) -> list[ir.Stmt]:
+        # the `s_<Node>` method, kept in the table of `check` (no syntax class is both a
+        # statement and an expression)
+        table = self._methods
+        method = table.get(s.__class__)
+        if method is None:
+            method = table[s.__class__] = getattr(type(self), "s_" + type(s).__name__)
         try:
-            return getattr(self, "s_" + type(s).__name__)(s, path, i)
+            return method(self, s, path, i)
         except _Bail:
             self.had_errors = True
             return []
@@ -1257,11 +1268,12 @@ class FunctionChecker(ExprContext):
                               "read its fields directly")
                 var.type = value.type
                 self.use_struct(value.type)
-            value_span = s.value.span if getattr(s, "value", None) is not None else t.span
-            if value.type != var.type and not (_is_int_literal(value) and self._adapt_literal(value, var.type)):
-                self.bail("E067", f"`{t.id}` is a `{var.type}`; it can't be assigned a `{value.type}`", value_span,
-                          "a variable keeps the type of its first assignment: use a new name")
-            value = self._coerce(value, var.type, value_span, f"`{t.id}`")
+            if value.type != var.type:  # (else there is nothing to coerce)
+                value_span = s.value.span if getattr(s, "value", None) is not None else t.span
+                if not (_is_int_literal(value) and self._adapt_literal(value, var.type)):
+                    self.bail("E067", f"`{t.id}` is a `{var.type}`; it can't be assigned a `{value.type}`",
+                              value_span, "a variable keeps the type of its first assignment: use a new name")
+                value = self._coerce(value, var.type, value_span, f"`{t.id}`")
             d = var.declare
             if var.direct and d is not None and isinstance(d.type, VoidType) and self._is_plain_assign(s, t.id):
                 d.type, d.value, d.span = var.type, value, s.span
