@@ -111,6 +111,9 @@ class ExprContext:
     def __init__(self, checker, module: ModuleInfo):
         self.c = checker
         self.mod = module
+        # TextureRef / UniformRef / Call nodes built so far: a statement whose checking built
+        # none of them reads no resource (`_use_from_ir` doesn't walk it)
+        self.resource_nodes = 0
 
     # ---- helpers ----
     def err(self, code: str, msg: str, span: Span, hint: str | None = None) -> None:
@@ -236,6 +239,7 @@ class ExprContext:
             self.c.unknown_name(self.mod, e.id, e.span, self.local_names())
             raise _Bail
         if isinstance(sym, TextureSym):
+            self.resource_nodes += 1
             return ir.TextureRef(sym.name, TEXTURE, e.span)
         if isinstance(sym, TypeSym):
             self.bail("E043", f"`{e.id}` is a type, not a value", e.span, f"construct one: `{e.id}(...)`")
@@ -874,6 +878,7 @@ class FunctionChecker(ExprContext):
         self._decl_points: dict[tuple, list[tuple[str, bool]]] = {}
         self.had_errors = False  # a statement was dropped: don't also claim a missing return
         self.quiet_unknown = False
+        self.reading: set[int] = set()  # ids of the top-level IR statements that built resource nodes
 
     # ---- names ----
     def local_names(self) -> set[str]:
@@ -897,6 +902,7 @@ class FunctionChecker(ExprContext):
             if isinstance(v.type, TextureType) or v.readonly == "binding":
                 bound = self.spec.bindings.get(e.id)
                 assert bound is not None
+                self.resource_nodes += 1
                 return _respan(bound, e.span) if not isinstance(bound, ir.TextureRef) else \
                     ir.TextureRef(bound.name, TEXTURE, e.span)
             if v.readonly == "stage":
@@ -977,6 +983,7 @@ class FunctionChecker(ExprContext):
         if callee not in self.spec.calls:
             self.spec.calls.append(callee)
         self.use_struct(sym.return_type)
+        self.resource_nodes += 1
         return ir.Call(callee.name, tuple(values), sym.return_type, e.span)
 
     # ---- statements ----
@@ -1027,7 +1034,11 @@ class FunctionChecker(ExprContext):
                 out.append(d)
                 pending.append((var, d))
                 placeholders = True
-            out.extend(self.stmt(s, path, i))
+            before = self.resource_nodes
+            produced = self.stmt(s, path, i)
+            if not path and self.resource_nodes != before:
+                self.reading.update(map(id, produced))
+            out.extend(produced)
             for var, d in pending:
                 if var.type is not None:
                     d.type = var.type
@@ -1411,17 +1422,19 @@ def _check_helper(c, spec: Spec) -> None:
     errors_before = len(c.sink.items)
     body = fc.body(sym.decl.body)
     body = _finish_body(fc, body, sym.decl.name, sym.decl.name_span, errors_before)
-    _use_from_ir(spec, body)
+    _use_from_ir(spec, body, fc)
     if isinstance(sym.return_type, VoidType):
         c.error("E063", f"helper `{sym.decl.name}` returns nothing: helpers have no side effects, so it would do "
                 "nothing", sym.decl.name_span, "return a value")
     spec.function = ir.Function(spec.name, params, sym.return_type, body, sym.decl.span, sym.decl.name)
 
 
-def _use_from_ir(spec: Spec, body: list[ir.Stmt]) -> None:
+def _use_from_ir(spec: Spec, body: list[ir.Stmt], fc: FunctionChecker) -> None:
     """What the finished body reads. Taken from the IR, after dead branches of options are
-    gone, so a texture only a pruned branch sampled is not bound or reflected."""
-    blocks, textures, called = resources(body)
+    gone, so a texture only a pruned branch sampled is not bound or reflected; only the
+    statements whose checking built a texture, uniform-block or call node are walked (folding
+    and pruning only ever drop nodes, so the others read nothing)."""
+    blocks, textures, called = resources([s for s in body if id(s) in fc.reading])
     spec.uniforms = blocks
     spec.textures = textures
     spec.calls = [c for c in spec.calls if c.name in called]
@@ -1491,7 +1504,7 @@ def check_entry(c, sym: FuncSym) -> ir.EntryPoint | None:
     errors_before = len(c.sink.items)
     body = fc.body(sym.decl.body)
     body = _finish_body(fc, body, sym.decl.name, sym.decl.name_span, errors_before)
-    _use_from_ir(spec, body)
+    _use_from_ir(spec, body, fc)
     reached: list[Spec] = []
     for callee in spec.calls:
         _reach(callee, reached)

@@ -1,0 +1,139 @@
+"""Pins the checker's shortcuts to what they stand for.
+
+- `_use_from_ir` walks only the statements whose checking built a texture, uniform-block or
+  call node: the resources it finds must be those of a walk over every statement.
+- `f32` tests the float32 range once before packing: the same results as rounding through
+  `struct` with NaN, infinities and the overflow threshold handled first.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+import struct
+from pathlib import Path
+
+import pytest
+
+from shaderkit.compiler import compile_file, compile_source
+from shaderkit.ir import nodes as ir
+from shaderkit.ir.scalars import F32_MAX, f32
+from shaderkit.ir.walk import resources
+
+ROOT = Path(__file__).resolve().parent.parent
+EFFECTS = sorted([*(ROOT / "library").glob("*.py"), ROOT / "examples" / "crt.py",
+                  *(ROOT / "bench" / "effects").glob("*.py")])
+
+
+def _full_walk(program: ir.Program, entry: ir.EntryPoint) -> tuple[list[str], list[str]]:
+    """The entry's uniform blocks and textures from a walk over every statement of it and
+    of the helpers it reaches, merged in the order the checker merges them."""
+    bodies = {f.name: f.body for f in program.functions}
+    blocks, textures, _ = resources(entry.body)
+    for name in entry.functions:
+        b, t, _ = resources(bodies[name])
+        blocks += [x for x in b if x not in blocks]
+        textures += [x for x in t if x not in textures]
+    return blocks, textures
+
+
+def _assert_resources_complete(program: ir.Program) -> None:
+    for e in program.entry_points:
+        assert (e.uniforms, e.textures) == _full_walk(program, e), e.name
+    called = {c.function for body in [*(f.body for f in program.functions), *(e.body for e in program.entry_points)]
+              for c in _calls(body)}
+    assert called <= {f.name for f in program.functions}
+    for e in program.entry_points:
+        assert {c.function for c in _calls(e.body)} <= set(e.functions)
+
+
+def _calls(body: list[ir.Stmt]) -> list[ir.Call]:
+    from shaderkit.ir.walk import body_expressions
+
+    return [x for x in body_expressions(body) if isinstance(x, ir.Call)]
+
+
+@pytest.mark.parametrize("path", EFFECTS, ids=lambda p: p.stem)
+def test_resources_match_a_full_walk(path: Path) -> None:
+    if not path.read_text().count("@"):  # a module of helpers only has no entry point
+        pytest.skip("no entry points")
+    _assert_resources_complete(compile_file(path))
+
+
+def test_resources_match_a_full_walk_in_every_variant_of_the_bench_effect() -> None:
+    path = ROOT / "bench" / "effects" / "lit_parallax150.py"
+    for shadows, fog, tonemap in itertools.product((True, False), (True, False), (0, 1, 2)):
+        program = compile_file(path, {"SHADOWS": shadows, "FOG": fog, "TONEMAP": tonemap})
+        _assert_resources_complete(program)
+        fs = program.entry("fs")
+        assert ("soft_shadow_height_map" in fs.functions) == shadows
+
+
+SRC = '''
+from shaderkit.lang import *
+
+USE_B = option(False)
+
+
+class P(Uniforms):
+    k: float = 1.0
+
+
+class Q(Uniforms):
+    j: float = 2.0
+
+
+a_map = Texture2D()
+b_map = Texture2D()
+
+
+def tap(t: Texture2D, uv: vec2) -> float:
+    x = 0.5
+    return sample_lod(t, uv * x, 0.0).r
+
+
+@fragment
+def fs(p: P, q: Q) -> vec4:
+    x = 0.25
+    y = x * 2.0
+    for i in range(3):
+        y += 1.0
+        if y > 2.0:
+            x = tap(a_map, vec2(y)) + p.k
+    if USE_B:
+        x = sample(b_map, vec2(x)).r + q.j
+    return vec4(x, y, 0.0, 1.0)
+'''
+
+
+@pytest.mark.parametrize("use_b", [False, True])
+def test_a_resource_read_deep_in_a_statement_or_only_in_a_pruned_branch(use_b: bool) -> None:
+    program = compile_source(SRC, "t.py", {"USE_B": use_b})
+    fs = program.entry("fs")
+    assert fs.uniforms == (["P", "Q"] if use_b else ["P"])
+    assert fs.textures == (["b_map", "a_map"] if use_b else ["a_map"])  # its own reads, then its helpers'
+    assert fs.functions == ["tap_a_map"]
+    _assert_resources_complete(program)
+
+
+def _f32_reference(x: float) -> float:
+    if math.isnan(x) or math.isinf(x):
+        return x
+    if abs(x) > F32_MAX * (1 + 2**-25):
+        return math.copysign(math.inf, x)
+    return struct.unpack("<f", struct.pack("<f", x))[0]
+
+
+@pytest.mark.parametrize("x", [
+    0.0, -0.0, 0.1, -0.1, 1.0, 1e-46, -1e-46, 1.4e-45, 3.0e38, F32_MAX, -F32_MAX,
+    F32_MAX * (1 + 2**-25), -F32_MAX * (1 + 2**-25), math.nextafter(F32_MAX * (1 + 2**-25), math.inf),
+    math.nextafter(-F32_MAX * (1 + 2**-25), -math.inf), 3.5e38, -3.5e38, 1e300, -1e300,
+    math.inf, -math.inf, 7, -(1 << 200),
+])
+def test_f32_is_float32_rounding(x: float) -> None:
+    got, want = f32(x), _f32_reference(x)
+    assert got == want and math.copysign(1, got) == math.copysign(1, want)
+
+
+def test_f32_keeps_nan() -> None:
+    assert math.isnan(f32(math.nan))
