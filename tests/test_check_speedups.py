@@ -2,6 +2,7 @@
 
 - `_use_from_ir` walks only the statements whose checking built a texture, uniform-block or
   call node: the resources it finds must be those of a walk over every statement.
+- `_resolve_numeric` reads the arguments in one pass: every rule keeps its message and order.
 - `f32` tests the float32 range once before packing: the same results as rounding through
   `struct` with NaN, infinities and the overflow threshold handled first.
 """
@@ -16,6 +17,7 @@ from pathlib import Path
 import pytest
 
 from shaderkit.compiler import compile_file, compile_source
+from shaderkit.diagnostics import ShaderkitError
 from shaderkit.ir import nodes as ir
 from shaderkit.ir.scalars import F32_MAX, f32
 from shaderkit.ir.walk import resources
@@ -137,3 +139,65 @@ def test_f32_is_float32_rounding(x: float) -> None:
 
 def test_f32_keeps_nan() -> None:
     assert math.isnan(f32(math.nan))
+
+
+# Overload resolution of the built-ins (`builtins._resolve_numeric`, one pass over the
+# arguments): each rule's message, in the order the rules apply.
+RESOLVE_ERRORS = [
+    ("max(i, 2.0)", "`max` arguments mix float and int", "convert explicitly, e.g. `float(i)`", 9),
+    ("max(f, i)", "`max` arguments mix float and int", "convert explicitly, e.g. `float(i)`", 9),
+    ("mix(v3, v2, 0.5)", "`mix` arguments have different widths: `vec3`, `vec2`, `float`", None, 9),
+    ("step(v3, 0.5)", "argument 2 of `step` must be a `vec3`, not `float`", None, 18),
+    ("sqrt(i)", "`sqrt` takes float values, not `int`", "convert with `float(...)`", 14),
+    ("abs(u)", "`abs` takes float/int values, not `uint`", "convert with `float(...)`", 13),
+    ("length(m)", "`length` does not take a matrix", "use `@` for matrix products", 16),
+    ("dot(1.0, 2.0)", "`dot` takes vectors", "for scalars write `a * b`", 13),
+    ("cross(v3, v2)", "`cross` takes two vec3, not `vec2`", None, 19),
+    ("refract(v3, v2, 1.0)", "`refract` takes I and N of one type, got `vec3` and `vec2`", None, 21),
+    ("refract(v3, v3, v2)", "`refract`'s eta is a float", None, 25),
+    ("mod(i, i)", "`mod` takes float values, not `int`", "convert with `float(...)`", 13),
+    ("min(b, b)", "`min` takes float/int/uint values, not `bool`", None, 13),
+    ("max(m, i)", "`max` does not take a matrix", "use `@` for matrix products", 13),
+]
+
+
+def _helper(expr: str) -> str:
+    """Helper `g` computes `x = expr` from locals of each kind; an entry point calls it."""
+    return f"""from shaderkit.lang import *
+def g(p: vec4) -> vec4:
+    i = int(p.x)
+    u = uint(i)
+    f = p.x
+    b = f > 0.0
+    v2 = p.xy
+    v3 = p.xyz
+    m = mat3(1.0)
+    x = {expr}
+    return vec4(0.0)
+class A(Attributes):
+    p: vec4
+class V(Varyings):
+    position: vec4 = builtin.position
+@vertex
+def vs(a: A) -> V:
+    return V(position=g(a.p))
+"""
+
+
+@pytest.mark.parametrize(("expr", "message", "hint", "col"), RESOLVE_ERRORS, ids=[c[0] for c in RESOLVE_ERRORS])
+def test_builtin_resolution_errors(expr: str, message: str, hint: str | None, col: int) -> None:
+    with pytest.raises(ShaderkitError) as info:
+        compile_source(_helper(expr), "t.py")
+    [d] = info.value.diagnostics
+    assert (d.code, d.message, d.hint, d.span.line, d.span.col) == ("E055", message, hint, 10, col)
+
+
+@pytest.mark.parametrize(("expr", "type_name"), [
+    ("max(1.0, 2)", "float"), ("min(v3, 1.0)", "vec3"), ("clamp(v3, 0.0, 1.0)", "vec3"), ("max(0, 1)", "int"),
+    ("sqrt(4)", "float"), ("max(v3, 2)", "vec3"), ("pow(v2, 2)", "vec2"), ("dot(v3, v3)", "float"),
+    ("cross(v3, v3)", "vec3"), ("refract(v2, v2, 1.0)", "vec2"), ("max(u, 1)", "uint"), ("abs(i)", "int"),
+])
+def test_builtin_resolution_types(expr: str, type_name: str) -> None:
+    g = compile_source(_helper(expr), "t.py").function("g")
+    [x] = [s for s in g.body if isinstance(s, ir.Declare) and s.name == "x"]
+    assert str(x.type) == type_name

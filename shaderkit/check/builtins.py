@@ -90,10 +90,11 @@ class Resolved:
 
 
 def _width(t: Type) -> int | None:
-    if isinstance(t, Scalar):
+    cls = t.__class__  # (the type classes have no subclasses)
+    if cls is Vector:
+        return t.size  # type: ignore[attr-defined]
+    if cls is Scalar:
         return 1
-    if isinstance(t, Vector):
-        return t.size
     return None
 
 
@@ -124,7 +125,10 @@ def resolve(b: Builtin, types: list[Type], literal_int: list[bool]) -> Resolved:
 
 
 def _resolve_numeric(b: Builtin, types: list[Type], literal_int: list[bool]) -> Resolved:
+    # one pass: the widths, and the component kind, which comes from the non-literal arguments
     widths = []
+    kind: Kind | None = None
+    mixed = False
     for i, t in enumerate(types):
         w = _width(t)
         if w is None:
@@ -132,16 +136,19 @@ def _resolve_numeric(b: Builtin, types: list[Type], literal_int: list[bool]) -> 
             raise ResolveError(f"`{b.name}` does not take {what}", i,
                                "use `@` for matrix products" if isinstance(t, Matrix) else None)
         widths.append(w)
-    # the component kind comes from the non-literal arguments
-    kinds = {t.kind for t, lit in zip(types, literal_int, strict=True) if not lit}  # type: ignore[union-attr]
-    if not kinds:  # all integer literals: `max(0, 1)` is int, `sqrt(4)` is float
-        kind = Kind.INT if Kind.INT in b.kinds else Kind.FLOAT
-    elif len(kinds) == 1:
-        kind = next(iter(kinds))
-    else:
+        if not literal_int[i]:
+            k = t.kind  # type: ignore[attr-defined]
+            if kind is None:
+                kind = k
+            elif k is not kind:
+                mixed = True
+    if mixed:
+        kinds = {t.kind for t, lit in zip(types, literal_int, strict=True) if not lit}  # type: ignore[union-attr]
         names = " and ".join(sorted(k.value for k in kinds))
         raise ResolveError(f"`{b.name}` arguments mix {names}", None,
                            "convert explicitly, e.g. `float(i)`")
+    if kind is None:  # all integer literals: `max(0, 1)` is int, `sqrt(4)` is float
+        kind = Kind.INT if Kind.INT in b.kinds else Kind.FLOAT
     if kind not in b.kinds:
         allowed = "/".join(k.value for k in sorted(b.kinds, key=lambda k: k.value))
         bad = next(i for i, t in enumerate(types) if getattr(t, "kind", None) is kind)
@@ -164,11 +171,11 @@ def _resolve_numeric(b: Builtin, types: list[Type], literal_int: list[bool]) -> 
         t = _shape(Kind.FLOAT, n)
         return Resolved(t, [t, t, FLOAT])
 
-    vec_widths = {w for w in widths if w > 1}
-    if len(vec_widths) > 1:
-        shown = ", ".join(f"`{t}`" for t in types)
-        raise ResolveError(f"`{b.name}` arguments have different widths: {shown}")
-    n = vec_widths.pop() if vec_widths else 1
+    n = max(widths, default=1)
+    for w in widths:
+        if w != 1 and w != n:  # two vector widths
+            shown = ", ".join(f"`{t}`" for t in types)
+            raise ResolveError(f"`{b.name}` arguments have different widths: {shown}")
     for i, w in enumerate(widths):
         if w == 1 and n > 1 and i not in b.splat and not literal_int[i]:
             raise ResolveError(f"argument {i + 1} of `{b.name}` must be a `{_shape(kind, n)}`, not `{types[i]}`", i)
