@@ -67,7 +67,8 @@ def _exact_parts(e: ir.Construct) -> bool:
         return False
     if isinstance(t, Vector):
         return all(isinstance(a, ir.Literal) and isinstance(a.type, Scalar) and a.type.kind is t.kind for a in args)
-    return all(isinstance(a, ir.Construct) and a.type == t.column and _exact_parts(a) for a in args)
+    col = t.column  # (a new Vector each time it's read)
+    return all(isinstance(a, ir.Construct) and a.type == col and _exact_parts(a) for a in args)
 
 
 def is_const(e: ir.Expr) -> bool:
