@@ -1,16 +1,21 @@
-"""What every backend returns, and the line writer they share."""
+"""What every backend returns, the line writer they share, and their per-program analyses."""
 
 from __future__ import annotations
 
 import math
 import struct
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from functools import cache
+from typing import TypeVar
 
 from shaderkit.diagnostics import Span
+from shaderkit.ir import nodes as ir
 from shaderkit.ir.scalars import f32
+from shaderkit.ir.walk import BodyFacts, body_facts
 
 _DOUBLE = struct.Struct("<d")
+_T = TypeVar("_T")
 
 
 @dataclass
@@ -57,6 +62,22 @@ class Writer:
         return Emitted("\n".join(self._lines) + "\n", list(self._spans))
 
 
+class FloatTexts:
+    """One emission's float literal spellings by `spell`, each value spelled once: a body
+    repeats a few values (0.0 and 1.0 above all), and spelling one takes a dozen calls."""
+
+    def __init__(self, spell: Callable[[float], str]) -> None:
+        self._spell = spell
+        self._texts: dict[bytes, str] = {}
+
+    def __call__(self, value: float) -> str:
+        bits = _DOUBLE.pack(value)  # keyed by bit pattern: 0.0 == -0.0, but they print differently
+        text = self._texts.get(bits)
+        if text is None:
+            text = self._texts[bits] = self._spell(value)
+        return text
+
+
 def shortest_float32(value: float) -> tuple[float, str]:
     """`value` rounded to float32, and the fewest significant digits (`%e` text) that read back as it.
 
@@ -78,3 +99,17 @@ def _shortest_float32(bits: bytes) -> tuple[float, str]:
         if f32(float(text)) == v:
             return v, text
     raise AssertionError(f"no 9-digit decimal reads back as {v!r}")  # unreachable for a float32
+
+
+def per_program(program: ir.Program, key: tuple, compute: Callable[[], _T]) -> _T:
+    """`compute()`, once per program and `key`: analyses that every target, profile and entry
+    point of one compile asks for alike (the IR is not changed once checked)."""
+    cache = program.__dict__.setdefault("_emit_analysis", {})
+    if key not in cache:
+        cache[key] = compute()
+    return cache[key]
+
+
+def facts_of(program: ir.Program, body: list[ir.Stmt]) -> BodyFacts:
+    """`body_facts` of one of `program`'s function or entry bodies, walked once per program."""
+    return per_program(program, ("facts", id(body)), lambda: body_facts(body))

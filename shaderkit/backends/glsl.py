@@ -13,10 +13,9 @@ import re
 from collections.abc import Callable, Collection, Iterable
 from dataclasses import dataclass, fields, is_dataclass
 from enum import Enum
-from functools import cache
-from typing import TypeVar
+from functools import cache, cached_property
 
-from shaderkit.backends.common import Emitted, Writer, shortest_float32
+from shaderkit.backends.common import Emitted, FloatTexts, Writer, facts_of, per_program, shortest_float32
 from shaderkit.diagnostics import Diagnostic, ShaderkitError, Span
 from shaderkit.ir import nodes as ir
 from shaderkit.ir.layout import layout
@@ -31,10 +30,8 @@ from shaderkit.ir.types import (
     Vector,
     kind_of,
 )
-from shaderkit.ir.walk import body_expressions, by_class, statements
+from shaderkit.ir.walk import BodyFacts, by_class, statements
 from shaderkit.targets import load_table
-
-_T = TypeVar("_T")
 
 __all__ = ["PROFILES", "emit_glsl", "emit_glsl_all", "glsl_identifier", "glsl_name"]
 
@@ -79,8 +76,9 @@ class Dialect:
     functions: frozenset[str]
     field_words: frozenset[str]
     module_reserved: frozenset[str]  # keywords | functions: what no user name may be
+    field_reserved: frozenset[str]  # keywords | field_words: what no struct field may be
 
-    @property
+    @cached_property  # (part of every key of the shared text)
     def body_key(self) -> tuple[int, ...]:
         """Equal for dialects that name and spell everything inside a function alike (the three
         profiles share these tables): their function text is the same, so it is written once."""
@@ -127,6 +125,7 @@ def _shared_tables() -> dict[str, object]:
     """The tables every profile reads the same way (one set of objects: see `Dialect.body_key`)."""
     t = load_table("glsl")
     keywords, functions = frozenset(t["reserved"]["keywords"]), frozenset(t["reserved"]["functions"])
+    field_words = frozenset(t["reserved"]["fields"])
     return dict(
         types=dict(t["types"]),
         binary={k: (v["op"], v["prec"]) for k, v in t["binary"].items()},
@@ -136,8 +135,9 @@ def _shared_tables() -> dict[str, object]:
         builtins=dict(t["builtins"]),
         keywords=keywords,
         functions=functions,
-        field_words=frozenset(t["reserved"]["fields"]),
+        field_words=field_words,
         module_reserved=keywords | functions,
+        field_reserved=keywords | field_words,
     )
 
 
@@ -168,7 +168,7 @@ def glsl_name(name: str, *, member: bool = False) -> str:
     it (the rule the runtime binds by): an attribute, uniform block, instance or texture, or
     with `member=True` a uniform-block member."""
     d = dialect("glsl450")
-    return glsl_identifier(name, d.keywords | (d.field_words if member else d.functions))
+    return glsl_identifier(name, d.field_reserved if member else d.module_reserved)
 
 
 def _fresh(base: str, taken: set[str]) -> str:
@@ -186,16 +186,18 @@ def _assign_keyed(
     """Deterministic, distinct GLSL names for `(key, user name)` pairs, none in `taken` (which
     grows). Names already legal and free are placed first, so a renamed one never steals a
     user's spelling; a second key wanting a taken name is suffixed."""
-    order = list(dict(wanted).items())
+    order = dict(wanted)
     out: dict[str, str] = {}
-    for key, n in order:
+    for key, n in order.items():
         if n not in taken and glsl_identifier(n, reserved) == n:
             out[key] = n
             taken.add(n)
-    for key, n in order:
+    if len(out) == len(order):  # (the usual case) every name kept: `out` is in `wanted`'s order
+        return out
+    for key, n in order.items():
         if key not in out:
             out[key] = _fresh(glsl_identifier(n, reserved), taken)
-    return {key: out[key] for key, _ in order}
+    return {key: out[key] for key in order}
 
 
 def _assign(names: Iterable[str], reserved: Collection[str], taken: set[str]) -> dict[str, str]:
@@ -211,17 +213,8 @@ def _span(s: Span | None) -> Span | None:
     return None if s is None or s.line <= 0 else s  # (NO_SPAN's line is 0)
 
 
-def _local_names(params: Iterable[str], body: list[ir.Stmt]) -> list[str]:
-    names = list(params)
-    for s in statements(body):
-        if isinstance(s, ir.Declare):
-            names.append(s.name)
-        elif isinstance(s, ir.ForRange):
-            names.append(s.var)
-    for e in body_expressions(body):
-        if isinstance(e, (ir.Local, ir.StageInput)):
-            names.append(e.name)
-    return names
+def _local_names(params: Iterable[str], facts: BodyFacts) -> list[str]:
+    return [*params, *facts.declared, *facts.reads]
 
 
 def _root_local(target: ir.Expr) -> str | None:
@@ -263,15 +256,6 @@ def _collect_struct(t: Type, seen: set[str], out: list[StructType]) -> None:
         out.append(t)  # after its field types: dependencies first
 
 
-def _per_program(program: ir.Program, key: tuple, compute: Callable[[], _T]) -> _T:
-    """Analyses that don't depend on the profile, computed once per program: the three
-    profiles (and every entry point) share them, which halves emitting all of them."""
-    cache = program.__dict__.setdefault("_glsl_analysis", {})
-    if key not in cache:
-        cache[key] = compute()
-    return cache[key]
-
-
 def _reach(program: ir.Program, entry: ir.EntryPoint) -> _Reach:
     funcs = [program.function(n) for n in entry.functions]
     bodies = [f.body for f in funcs] + [entry.body]
@@ -279,7 +263,7 @@ def _reach(program: ir.Program, entry: ir.EntryPoint) -> _Reach:
     helpers: set[tuple[str, Type]] = set()
 
     def use(t: Type) -> None:
-        if not isinstance(t, StructType) or t.name in used:  # (called for every expression)
+        if not isinstance(t, StructType) or t.name in used:
             return
         found: list[StructType] = []
         _collect_struct(t, set(used), found)
@@ -294,19 +278,13 @@ def _reach(program: ir.Program, entry: ir.EntryPoint) -> _Reach:
         use(entry.input.type)
     use(entry.return_type)
     for body in bodies:
-        for s in statements(body):
-            if isinstance(s, ir.Declare):
-                use(s.type)
-        for e in body_expressions(body):
-            use(e.type)
-            if (
-                isinstance(e, ir.Binary)
-                and e.op in (ir.BinaryOp.FLOOR_DIV, ir.BinaryOp.FLOOR_MOD)
-                and kind_of(e.type) is Kind.INT
-            ):
-                name = "floor_div" if e.op is ir.BinaryOp.FLOOR_DIV else "floor_mod"
-                helpers.add((name, e.type))
-                helpers.add((name, INT))  # vector overloads call the scalar one
+        facts = facts_of(program, body)
+        for t in facts.structs:
+            use(t)
+        for op, t in facts.int_floor_ops:
+            name = "floor_div" if op is ir.BinaryOp.FLOOR_DIV else "floor_mod"
+            helpers.add((name, t))
+            helpers.add((name, INT))  # vector overloads call the scalar one
     # Program order (dependencies first), then any the program's list lacks. A uniform block's
     # struct is never declared: the block itself is its type, and GLSL rejects both names.
     order: list[StructType] = []
@@ -384,7 +362,7 @@ def _name_globals(
     structs = _assign([s.name for s in reach.structs], module_reserved, taken)
     functions = _assign([*entry.functions, entry.name], module_reserved, taken)
 
-    field_reserved = d.keywords | d.field_words
+    field_reserved = d.field_reserved
     field_maps: dict[str, dict[str, str]] = {}
     for s in [*reach.structs, *(b.type for b in blocks)]:
         field_maps[s.name] = _assign([f.name for f in s.fields], field_reserved, set(field_reserved))
@@ -425,12 +403,12 @@ def _float_literal(v: float) -> str:
     return f"{sign}{whole}.{frac or '0'}"
 
 
-def _literal(lit: ir.Literal) -> tuple[str, int]:
+def _literal(lit: ir.Literal, spell_float: Callable[[float], str]) -> tuple[str, int]:
     k = kind_of(lit.type)
     if k is Kind.BOOL:
         return ("true" if lit.value else "false"), PRIMARY
     if k is Kind.FLOAT:
-        s = _float_literal(float(lit.value))
+        s = spell_float(float(lit.value))
     elif k is Kind.UINT:
         return f"{int(lit.value) & 0xFFFFFFFF}u", PRIMARY
     elif k is Kind.INT:
@@ -450,12 +428,15 @@ def _literal(lit: ir.Literal) -> tuple[str, int]:
 class _BodyWriter:
     """Writes one function's statements and expressions with a fixed local-name map."""
 
-    def __init__(self, d: Dialect, g: _Globals, locals_: dict[str, str], w: Writer, taken: set[str]):
+    def __init__(
+        self, d: Dialect, g: _Globals, locals_: dict[str, str], w: Writer, taken: set[str], floats: FloatTexts
+    ):
         self.d = d
         self.g = g
         self.locals = locals_
         self.w = w
         self.taken = taken  # for names the writer invents (hoisted loop bounds)
+        self.floats = floats  # the program's float literals, spelled once each
 
     # -- types and values
 
@@ -489,10 +470,12 @@ class _BodyWriter:
     # -- expressions
 
     def text(self, e: ir.Expr) -> str:
-        return self.expr(e)[0]
+        write = _EXPR_WRITERS.get(e.__class__) or by_class(_EXPR_WRITERS, e.__class__)  # (`expr`, inlined)
+        return write(self, e)[0]
 
     def operand(self, e: ir.Expr, min_prec: int) -> str:
-        s, p = self.expr(e)
+        write = _EXPR_WRITERS.get(e.__class__) or by_class(_EXPR_WRITERS, e.__class__)  # (`expr`, inlined)
+        s, p = write(self, e)
         return f"({s})" if p < min_prec else s
 
     def splat(self, e: ir.Expr, to: Type) -> str:
@@ -571,22 +554,23 @@ class _BodyWriter:
         return f"{self.d.unary[e.op.name]}{x}", UNARY
 
     def binary(self, e: ir.Binary) -> tuple[str, int]:
-        op, kind = e.op, kind_of(e.left.type)
-        floor_op = op in (ir.BinaryOp.FLOOR_DIV, ir.BinaryOp.FLOOR_MOD)
-        if floor_op and kind is Kind.FLOAT:
-            if op is ir.BinaryOp.FLOOR_DIV:
-                quotient = ir.Binary(ir.BinaryOp.DIV, e.left, e.right, e.type)
-                return self.call("floor", [self.text(quotient)]), PRIMARY
-            return self.call("mod", [self.splat(e.left, e.type), self.text(e.right)]), PRIMARY
-        if floor_op and kind is Kind.INT:
-            name = self.g.helpers["floor_div" if op is ir.BinaryOp.FLOOR_DIV else "floor_mod"]
-            return self.call(name, [self.splat(e.left, e.type), self.splat(e.right, e.type)]), PRIMARY
+        op = e.op
+        if op is ir.BinaryOp.FLOOR_DIV or op is ir.BinaryOp.FLOOR_MOD:
+            kind = kind_of(e.left.type)
+            if kind is Kind.FLOAT:
+                if op is ir.BinaryOp.FLOOR_DIV:
+                    quotient = ir.Binary(ir.BinaryOp.DIV, e.left, e.right, e.type)
+                    return self.call("floor", [self.text(quotient)]), PRIMARY
+                return self.call("mod", [self.splat(e.left, e.type), self.text(e.right)]), PRIMARY
+            if kind is Kind.INT:
+                name = self.g.helpers["floor_div" if op is ir.BinaryOp.FLOOR_DIV else "floor_mod"]
+                return self.call(name, [self.splat(e.left, e.type), self.splat(e.right, e.type)]), PRIMARY
         if op is ir.BinaryOp.POW:
             return self.call("pow", [self.text(e.left), self.text(e.right)]), PRIMARY
         if op is ir.BinaryOp.MUL and _is_matrix(e.left.type) and _is_matrix(e.right.type):
             # `*` on two GLSL matrices is the matrix product; the IR's MUL is component-wise.
             return self.call("matrixCompMult", [self.text(e.left), self.text(e.right)]), PRIMARY
-        if op in ir.COMPARISONS and isinstance(e.type, Vector):
+        if isinstance(e.type, Vector) and op in ir.COMPARISONS:  # (hashing an Enum is a Python call)
             fn = self.d.vector_compare[op.name]
             return self.call(fn, [self.text(e.left), self.text(e.right)]), PRIMARY
         spelled, prec = self.d.binary[op.name]  # uint `//` and `%` are the plain operators
@@ -606,13 +590,15 @@ class _BodyWriter:
     def compound(self, s: ir.Assign) -> str | None:
         """`x = x op y` as `x op= y` when `op` is a plain GLSL infix operator."""
         v = s.value
-        if not isinstance(v, ir.Binary) or _key(v.left) != _key(s.target) or v.type != s.target.type:
+        if not isinstance(v, ir.Binary):
             return None
         if v.op in (ir.BinaryOp.FLOOR_DIV, ir.BinaryOp.FLOOR_MOD) and kind_of(v.left.type) is not Kind.UINT:
             return None
         if v.op in ir.COMPARISONS or v.op in (ir.BinaryOp.POW, ir.BinaryOp.AND, ir.BinaryOp.OR):
             return None
         if v.op is ir.BinaryOp.MUL and _is_matrix(v.left.type) and _is_matrix(v.right.type):
+            return None
+        if v.type != s.target.type or _key(v.left) != _key(s.target):  # (the structural key last)
             return None
         spelled = self.d.binary[v.op.name][0]
         return f"{self.text(s.target)} {spelled}= {self.text(v.right)};"
@@ -698,7 +684,7 @@ class _BodyWriter:
 
 
 _EXPR_WRITERS: dict[type, Callable[[_BodyWriter, ir.Expr], tuple[str, int]]] = {
-    ir.Literal: lambda w, e: _literal(e),
+    ir.Literal: lambda w, e: _literal(e, w.floats),
     ir.Local: _BodyWriter._leaf_local,
     ir.StageInput: _BodyWriter._leaf_local,
     ir.UniformRef: _BodyWriter._leaf_uniform,
@@ -730,11 +716,11 @@ class _GlslWriter:
         self.p = program
         self.e = entry
         self.d = d
-        self.reach = _per_program(program, ("reach", entry.name), lambda: _reach(program, entry))
+        self.reach = per_program(program, ("reach", entry.name), lambda: _reach(program, entry))
         wrapper = {"out_color": "out_color"} if entry.stage is ir.Stage.FRAGMENT else {}
         if entry.stage is ir.Stage.COMPUTE:
             wrapper = {"out_data": "out_data", "OutData": "OutData"}
-        self.g = _per_program(program, ("globals", entry.name, d.body_key),
+        self.g = per_program(program, ("globals", entry.name, d.body_key),
                               lambda: _name_globals(d, program, entry, self.reach, wrapper))
         self.w = Writer()
 
@@ -750,8 +736,7 @@ class _GlslWriter:
             x, y, z = self.e.workgroup_size
             sizes = f"local_size_x = {x}, local_size_y = {y}, local_size_z = {z}"
             w.line(f"layout({sizes}) in;", _span(self.e.span))
-        for s in self.reach.structs:
-            self.struct(s)
+        self.shared(("structs", self.e.name, self.d.body_key), self.structs)
         self.resources()
         self.interface()
         for kind, t in self.reach.floor_helpers:
@@ -768,6 +753,10 @@ class _GlslWriter:
 
     # -- declarations
 
+    def structs(self) -> None:
+        for s in self.reach.structs:
+            self.struct(s)
+
     def struct(self, s: StructType) -> None:
         # StructType carries no span, so struct lines map to no user code.
         self.w.line()
@@ -782,7 +771,7 @@ class _GlslWriter:
         prof = self.d.profile
         for name in self.e.uniforms:
             b = self.p.uniform_block(name)
-            offsets, _ = _per_program(self.p, ("std140", b.name),
+            offsets, _ = per_program(self.p, ("std140", b.name),
                                       lambda b=b: layout([f.type for f in b.fields], "std140"))
             if offsets != [f.std140_offset for f in b.fields]:
                 raise ValueError(f"uniform block {b.name}: IR std140 offsets disagree with GLSL's std140")
@@ -790,11 +779,7 @@ class _GlslWriter:
             sp = _span(b.span)
             self.w.line()
             self.w.line(f"layout({qual}) uniform {self.g.blocks[b.name]} {{", sp)
-            self.w.indent()
-            fmap = self.g.fields[b.type.name]
-            for f in b.fields:
-                self.w.line(f"{self.type(f.type)} {fmap[f.name]};", _span(f.span) or sp)
-            self.w.dedent()
+            self.shared(("block members", self.e.name, b.name, self.d.body_key), lambda b=b: self.members(b))
             self.w.line(f"}} {self.g.instances[b.name]};", sp)
         if self.e.textures:
             self.w.line()
@@ -802,6 +787,14 @@ class _GlslWriter:
             t = self.p.texture(name)
             qual = f"layout(set = 0, binding = {t.vk_binding}) " if prof.binding_layout else ""
             self.w.line(f"{qual}uniform sampler2D {self.g.textures[t.name]};", _span(t.span))
+
+    def members(self, b: ir.UniformBlock) -> None:
+        """A uniform block's member declarations, indented as inside its braces."""
+        sp, fmap = _span(b.span), self.g.fields[b.type.name]
+        self.w.indent()
+        for f in b.fields:
+            self.w.line(f"{self.type(f.type)} {fmap[f.name]};", _span(f.span) or sp)
+        self.w.dedent()
 
     def interface(self) -> None:
         """Stage inputs and outputs (declarations only; `main` reads and writes them)."""
@@ -866,28 +859,33 @@ class _GlslWriter:
 
     # -- functions
 
-    def function(self, fn: _Fn) -> None:
-        """The function's text: written for the first profile, the same lines for the others."""
-        key = ("function", self.e.name, fn.name, id(fn.body), self.d.body_key)
-        lines = _per_program(self.p, key, lambda: self._function_lines(fn))
-        self.w.extend(lines)
+    def shared(self, key: tuple, write: Callable[[], None]) -> None:
+        """The lines `write` writes, written for the first profile and the same lines for the
+        others: `key` holds the dialect's `body_key` (what the text depends on)."""
+        self.w.extend(per_program(self.p, key, lambda: self._lines_of(write)))
 
-    def _function_lines(self, fn: _Fn) -> tuple[list[str], list[Span | None]]:
+    def _lines_of(self, write: Callable[[], None]) -> tuple[list[str], list[Span | None]]:
         w, self.w = self.w, Writer()
         try:
-            self._write_function(fn)
+            write()
             return self.w.lines()
         finally:
             self.w = w
+
+    def function(self, fn: _Fn) -> None:
+        key = ("function", self.e.name, fn.name, id(fn.body), self.d.body_key)
+        self.shared(key, lambda: self._write_function(fn))
 
     def _write_function(self, fn: _Fn) -> None:
         # A local must not hide a module-level name the body may use, nor a GLSL built-in
         # function (the writer itself calls some the user never wrote: `clamp` for `saturate`).
         reserved = self.d.module_reserved
-        names = _per_program(self.p, ("locals", id(fn.body)), lambda: _local_names([n for n, _ in fn.params], fn.body))
-        taken = set(reserved) | self.g.visible()
+        names = _local_names([n for n, _ in fn.params], facts_of(self.p, fn.body))
+        taken = self.g.visible()  # (a new set: one copy of the reserved words, not two)
+        taken |= reserved
         locals_ = _assign(names, reserved, taken)
-        body = _BodyWriter(self.d, self.g, locals_, self.w, taken)
+        floats = per_program(self.p, ("float literals",), lambda: FloatTexts(_float_literal))
+        body = _BodyWriter(self.d, self.g, locals_, self.w, taken, floats)
         params = ", ".join(f"{self.type(t)} {locals_[n]}" for n, t in fn.params)
         self.w.line()
         self.w.line(f"{self.type(fn.ret)} {fn.name}({params}) {{", fn.span)
@@ -896,7 +894,8 @@ class _GlslWriter:
 
     def main(self) -> None:
         stage, e, w, g = self.e.stage, self.e, self.w, self.g
-        taken = set(self.d.module_reserved) | g.all()
+        taken = g.all()  # (a new set)
+        taken |= self.d.module_reserved
         entry_fn = g.functions[e.name]
         arg = self.stage_input()
         call = f"{entry_fn}({arg})" if arg is not None else f"{entry_fn}()"

@@ -28,7 +28,7 @@ from functools import cache
 from pathlib import Path
 from typing import Any, NamedTuple
 
-from shaderkit.backends.common import Emitted, Writer, shortest_float32
+from shaderkit.backends.common import Emitted, FloatTexts, Writer, facts_of, shortest_float32
 from shaderkit.diagnostics import NO_SPAN, Span
 from shaderkit.ir.layout import wgsl_align_size
 from shaderkit.ir.nodes import (
@@ -79,7 +79,7 @@ from shaderkit.ir.types import (
     VoidType,
     width,
 )
-from shaderkit.ir.walk import by_class, expressions, statements
+from shaderkit.ir.walk import BodyFacts, by_class, expressions, lvalue_root, statements
 from shaderkit.targets import load_table
 
 __all__ = ["emit_wgsl", "wgsl_interface_names", "wgsl_name_is_free", "wgsl_type"]
@@ -96,6 +96,17 @@ _ANGLE_OPS = frozenset({"<", "<=", ">", ">="})
 @cache
 def _table() -> dict:
     return load_table("wgsl")
+
+
+@cache
+def _binary_spellings() -> dict[str, tuple[str, str, bool]]:
+    """The table's binary operators: IR spelling -> (WGSL spelling, precedence class, whether
+    WGSL wants both operands of one shape)."""
+    mixed = _table()["capabilities"]["mixed_scalar_vector"]
+    return {
+        op: (spelled, cls, spelled not in mixed or cls in ("shift", "bit", "logic", "rel"))
+        for op, (spelled, cls) in _table()["binary"].items()
+    }
 
 
 @cache
@@ -156,13 +167,13 @@ def _type_tag(t: Type) -> str:
 def _float_text(value: float) -> str:
     """The shortest decimal that reads back (through f64, as naga does) as the same f32."""
     x = f32(float(value))  # beyond f32's range rounds to infinity, as WGSL would
+    if math.isfinite(x):
+        # repr() of the shortest double spells it as Python would: 240.0, 0.031, 1e-05, 1e+20
+        return repr(float(shortest_float32(x)[1]))
     lit = _table()["literals"]
     if math.isnan(x):
         return lit["nan"]
-    if math.isinf(x):
-        return lit["inf"] if x > 0 else lit["neg_inf"]
-    # repr() of the shortest double spells it as Python would: 240.0, 0.031, 1e-05, 1e+20
-    return repr(float(shortest_float32(x)[1]))
+    return lit["inf"] if x > 0 else lit["neg_inf"]
 
 
 def _int_text(value: int, kind: Kind) -> str:
@@ -235,12 +246,17 @@ def _arg(e: _E) -> str:
     return f"({e.text})" if e.op in _ANGLE_OPS else e.text
 
 
+_new_tuple = tuple.__new__
+
+
 def _primary(text: str) -> _E:
-    return _E(text, P_PRIMARY)
+    # tuple.__new__, not _E(...): a NamedTuple's own __new__ is one more Python call, and
+    # about every other node of a body is written through here
+    return _new_tuple(_E, (text, P_PRIMARY, ""))
 
 
 def _call(fn: str, args: list[_E]) -> _E:
-    return _primary(f"{fn}({', '.join(_arg(a) for a in args)})")
+    return _primary(f"{fn}({', '.join([_arg(a) for a in args])})")
 
 
 def _is_simple(e: Expr) -> bool:
@@ -259,20 +275,12 @@ def _locals_in(e: Expr) -> Iterator[str]:
     return (x.name for x in expressions(e) if isinstance(x, Local))
 
 
-def _lvalue_root(t: Expr) -> str | None:
-    while isinstance(t, (FieldAccess, Swizzle, Index)):
-        t = t.base
-    if isinstance(t, (Local, StageInput)):
-        return t.name
-    return None
-
-
 def _assigned_in(body: list[Stmt]) -> set[str]:
     """Roots of every assignment in `body` (nested blocks included)."""
     out: set[str] = set()
     for s in statements(body):
         if isinstance(s, Assign):
-            root = _lvalue_root(s.target)
+            root = lvalue_root(s.target)
             if root is not None:
                 out.add(root)
     return out
@@ -300,57 +308,39 @@ class _Scopes:
     assigned: set[str]  # every assigned root (params included)
 
 
-def _analyze(body: list[Stmt], params: list[str]) -> _Scopes:
-    declared_types: dict[str, Type] = {}
-    for s in statements(body):
-        if isinstance(s, Declare):
-            declared_types.setdefault(s.name, s.type)
-    assigned = _assigned_in(body)
+def _analyze(body: list[Stmt], params: list[str], facts: BodyFacts) -> _Scopes:
+    declared_types = facts.declared_types
+    assigned = set(facts.assigned)
     hoisted: set[str] = set()
     redeclared: set[int] = set()
     decls: list[Declare] = []
-    stack: list[set[str]] = [set(params)]
+    visible = set(params)  # the names the enclosing blocks have declared so far
 
-    def visible(name: str) -> bool:
-        return any(name in scope for scope in stack)
-
-    def read(e: Expr | None) -> None:
-        if e is None:
-            return
-        for name in _locals_in(e):
-            if name in declared_types and not visible(name):
-                hoisted.add(name)  # read outside the block that declared it
-
-    def block(stmts: list[Stmt], extra: set[str] | None = None) -> None:
-        stack.append(set(extra or ()))
+    def block(stmts: list[Stmt], loop_var: str | None = None) -> None:
+        opened = [loop_var] if loop_var is not None and loop_var not in visible else []
+        visible.update(opened)
         for s in stmts:
+            for name in facts.local_reads[id(s)]:
+                if name in declared_types and name not in visible:
+                    hoisted.add(name)  # read outside the block that declared it
             if isinstance(s, Declare):
-                read(s.value)
                 decls.append(s)
-                if visible(s.name):
+                if s.name in visible:
                     # Python has one variable per name per function: a second declaration
                     # is an assignment, not a WGSL shadowing declaration.
                     redeclared.add(id(s))
                     assigned.add(s.name)
                 else:
-                    stack[-1].add(s.name)
-            elif isinstance(s, Assign):
-                read(s.target)
-                read(s.value)
+                    visible.add(s.name)
+                    opened.append(s.name)
             elif isinstance(s, If):
-                read(s.cond)
                 block(s.then)
                 block(s.orelse)
             elif isinstance(s, ForRange):
-                read(s.start)
-                read(s.stop)
-                block(s.body, {s.var})
+                block(s.body, s.var)
             elif isinstance(s, While):
-                read(s.cond)
                 block(s.body)
-            elif isinstance(s, Return):
-                read(s.value)
-        stack.pop()
+        visible.difference_update(opened)  # out of scope again
 
     block(body)
     mode: dict[int, str] = {}
@@ -387,6 +377,8 @@ class _Module:
         self.entries: dict[str, str] = {}
         self.out_data: dict[str, str] = {}  # WGSL element type -> storage variable
         self.helpers: dict[str, tuple[str, Emitted]] = {}  # key -> (name, text)
+        self.type_names: dict[Type, str] = {}  # `wgsl_type`, once per type: asked for ~every node
+        self.float_text = FloatTexts(_float_text)  # the module's float literals, spelled once each
         self._claim_names()
 
     # -- naming -------------------------------------------------------------------------------
@@ -438,7 +430,12 @@ class _Module:
     def type(self, t: Type, *, uniform: bool = False) -> str:
         if isinstance(t, StructType):
             return self.struct_names.get(t.name, t.name)
-        return wgsl_type(t, uniform=uniform)
+        if uniform:
+            return wgsl_type(t, uniform=True)
+        spelled = self.type_names.get(t)
+        if spelled is None:
+            spelled = self.type_names[t] = wgsl_type(t)
+        return spelled
 
     def field(self, struct: Type, name: str) -> str:
         if isinstance(struct, StructType):
@@ -807,15 +804,11 @@ class _FnWriter:
         self.body = body
         self.return_type = return_type
         self.w = Writer()
-        self.scopes = _analyze(body, [p[0] for p in params])
+        facts = facts_of(mod.p, body)
+        self.scopes = _analyze(body, [p[0] for p in params], facts)
         self.names = _Names(mod.names.taken)
         self.params: list[tuple[str, str, Type, Span]] = []  # (wgsl param, local, type, span)
-        wanted = [p[0] for p in params]
-        for s in statements(body):
-            var = s.name if isinstance(s, Declare) else s.var if isinstance(s, ForRange) else None
-            if var is not None and var not in wanted:
-                wanted.append(var)
-        self.local = self.names.claim_all(wanted)
+        self.local = self.names.claim_all(list(dict.fromkeys([p[0] for p in params] + facts.declared)))
         for name, t, span in params:
             mapped = self.local[name]
             pname = self.names.claim(f"{mapped}_in") if name in self.scopes.assigned else mapped
@@ -1049,7 +1042,8 @@ class _FnWriter:
 
     def literal(self, e: Literal) -> _E:
         assert isinstance(e.type, Scalar), "literals are scalars"
-        text = _scalar_literal(e.value, e.type.kind)
+        kind = e.type.kind
+        text = self.m.float_text(float(e.value)) if kind is Kind.FLOAT else _scalar_literal(e.value, kind)
         return _E(text, P_UNARY if text.startswith("-") else P_PRIMARY)
 
     def local_ref(self, e: Local | StageInput) -> _E:
@@ -1132,7 +1126,7 @@ class _FnWriter:
         return _E(f"{spelled}{inner}", P_UNARY)
 
     def binary(self, e: Binary) -> _E:
-        m, op = self.m, e.op
+        op = e.op
         lt, rt = e.left.type, e.right.type
         left, right = self.expr(e.left), self.expr(e.right)
         if op is BinaryOp.FLOOR_DIV:
@@ -1149,14 +1143,8 @@ class _FnWriter:
             special = self.matrix_arith(op, left, right, lt, rt, e.type)
             if special is not None:
                 return special
-        spelled, cls = m.table["binary"][op.value]
-        if spelled not in m.table["capabilities"]["mixed_scalar_vector"] or cls in (
-            "shift",
-            "bit",
-            "logic",
-            "rel",
-        ):
-            # WGSL wants equal shapes here: splat a scalar next to a vector
+        spelled, cls, equal_shapes = _binary_spellings()[op.value]
+        if equal_shapes:  # splat a scalar next to a vector
             shape = lt if isinstance(lt, Vector) else rt
             left, right = self._fit(left, lt, shape), self._fit(right, rt, shape)
         if cls == "shift":
@@ -1286,9 +1274,10 @@ class _FnWriter:
             fields[str(i)] = _arg(a)
             if isinstance(node, TextureRef):
                 fields[f"s{i}"] = m.textures[node.name][1]
-            fields[f"u{i}"] = (
-                _arg(self._as_u32(node, a, node.type)) if isinstance(node.type, (Scalar, Vector)) else ""
-            )
+            if f"{{u{i}}}" in spec:  # (only texture_size's level is converted)
+                fields[f"u{i}"] = (
+                    _arg(self._as_u32(node, a, node.type)) if isinstance(node.type, (Scalar, Vector)) else ""
+                )
         return _primary(spec.format(*[fields[str(i)] for i in range(len(args))], **fields))
 
     def construct(self, e: Construct) -> _E:

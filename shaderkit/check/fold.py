@@ -11,6 +11,8 @@ before any backend runs.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
+from typing import Any
 
 from shaderkit.diagnostics import Span
 from shaderkit.ir import nodes as ir
@@ -42,9 +44,11 @@ def _norm(v, kind: Kind):
 
 def value_of(e: ir.Expr):
     """The constant value of `e`, or None when it is not constant."""
-    if isinstance(e, ir.Literal):
-        return e.value
-    if isinstance(e, ir.Construct) and isinstance(e.type, (Vector, Matrix)):
+    # by exact class: the checker builds the IR's own classes, and this runs for every operand
+    cls = e.__class__
+    if cls is ir.Literal:
+        return e.value  # type: ignore[attr-defined]
+    if cls is ir.Construct and e.type.__class__ in (Vector, Matrix):
         if _exact_parts(e):  # (every default and folded constant goes through here)
             return tuple(a.value if isinstance(a, ir.Literal) else value_of(a) for a in e.args)
         parts = [value_of(a) for a in e.args]
@@ -63,14 +67,19 @@ def _exact_parts(e: ir.Construct) -> bool:
         return False
     if isinstance(t, Vector):
         return all(isinstance(a, ir.Literal) and isinstance(a.type, Scalar) and a.type.kind is t.kind for a in args)
-    return all(isinstance(a, ir.Construct) and a.type == t.column and _exact_parts(a) for a in args)
+    col = t.column  # (a new Vector each time it's read)
+    return all(isinstance(a, ir.Construct) and a.type == col and _exact_parts(a) for a in args)
 
 
 def is_const(e: ir.Expr) -> bool:
-    if isinstance(e, ir.Literal):
+    cls = e.__class__
+    if cls is ir.Literal:
         return True
-    if isinstance(e, ir.Construct) and isinstance(e.type, (Vector, Matrix)):
-        return all(is_const(a) for a in e.args)
+    if cls is ir.Construct and e.type.__class__ in (Vector, Matrix):
+        for a in e.args:  # (a loop, not all() over a generator: most constructs are not constant)
+            if not is_const(a):
+                return False
+        return True
     return False
 
 
@@ -110,9 +119,10 @@ def to_ir(v, t: Type, span: Span) -> ir.Expr:
         return ir.Literal(_norm(v, t.kind), t, span)
     if isinstance(t, Vector):
         s = t.scalar
-        return ir.Construct(t, tuple(to_ir(v[i], s, span) for i in range(t.size)), span)
+        return ir.Construct(t, tuple([to_ir(v[i], s, span) for i in range(t.size)]), span)
     assert isinstance(t, Matrix)
-    return ir.Construct(t, tuple(to_ir(v[c], t.column, span) for c in range(t.size)), span)
+    col = t.column
+    return ir.Construct(t, tuple([to_ir(v[c], col, span) for c in range(t.size)]), span)
 
 
 def splat(v, t: Type):
@@ -346,9 +356,12 @@ def _dot(a, b):
 
 
 def fold_builtin(e: ir.BuiltinCall) -> ir.Expr:
-    vals = [value_of(a) for a in e.args]
-    if any(v is None for v in vals) or any(isinstance(a, ir.TextureRef) for a in e.args):
-        return e
+    vals = []
+    for a in e.args:  # (a texture has no value either)
+        v = value_of(a)
+        if v is None:
+            return e  # the usual case: stop at the first argument that isn't constant
+        vals.append(v)
     name = e.name
     try:
         if name in _COMPONENTWISE:
@@ -386,23 +399,16 @@ def fold_builtin(e: ir.BuiltinCall) -> ir.Expr:
     return to_ir(r, e.type, e.span)
 
 
+_FOLDERS: dict[type, Callable[[Any], ir.Expr]] = {
+    ir.Binary: fold_binary, ir.Unary: fold_unary, ir.Convert: fold_convert, ir.Swizzle: fold_swizzle,
+    ir.Index: fold_index, ir.Select: fold_select, ir.BuiltinCall: fold_builtin,
+}
+
+
 def fold(e: ir.Expr) -> ir.Expr:
     """`e` with its top node folded when all its operands are constants."""
-    if isinstance(e, ir.Binary):
-        return fold_binary(e)
-    if isinstance(e, ir.Unary):
-        return fold_unary(e)
-    if isinstance(e, ir.Convert):
-        return fold_convert(e)
-    if isinstance(e, ir.Swizzle):
-        return fold_swizzle(e)
-    if isinstance(e, ir.Index):
-        return fold_index(e)
-    if isinstance(e, ir.Select):
-        return fold_select(e)
-    if isinstance(e, ir.BuiltinCall):
-        return fold_builtin(e)
-    return e
+    f = _FOLDERS.get(e.__class__)  # one look-up, not an isinstance per kind of node
+    return f(e) if f is not None else e
 
 
 def zeros(t: Type):

@@ -8,7 +8,9 @@ checked once per *specialisation*: the textures and uniform blocks bound to its 
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
+from typing import NamedTuple
 
 from shaderkit.check import fold as F
 from shaderkit.check.builtins import BUILTINS, TEXTURE_DEFAULTS, ResolveError, resolve
@@ -80,6 +82,9 @@ def _is_int_literal(e: ir.Expr) -> bool:
     return isinstance(e, ir.Literal) and e.type == INT
 
 
+_NOT_NUMERIC = (None, Kind.BOOL)  # what `_kind` gives for a type that is not `is_numeric`
+
+
 def _kind(t: Type) -> Kind | None:
     if isinstance(t, (Scalar, Vector)):
         return t.kind
@@ -106,6 +111,9 @@ class ExprContext:
     def __init__(self, checker, module: ModuleInfo):
         self.c = checker
         self.mod = module
+        # TextureRef / UniformRef / Call nodes built so far: a statement whose checking built
+        # none of them reads no resource (`_use_from_ir` doesn't walk it)
+        self.resource_nodes = 0
 
     # ---- helpers ----
     def err(self, code: str, msg: str, span: Span, hint: str | None = None) -> None:
@@ -172,18 +180,21 @@ class ExprContext:
 
     def _unify_literals(self, a: ir.Expr, b: ir.Expr) -> tuple[ir.Expr, ir.Expr]:
         """An int literal next to a float/uint operand takes that operand's kind."""
-        ka, kb = _kind(a.type), _kind(b.type)
-        if _is_int_literal(a) and kb in (Kind.FLOAT, Kind.UINT):
-            a = self._adapt_literal(a, Scalar(kb)) or a  # type: ignore[arg-type]
-        elif _is_int_literal(b) and ka in (Kind.FLOAT, Kind.UINT):
-            b = self._adapt_literal(b, Scalar(ka)) or b  # type: ignore[arg-type]
+        if _is_int_literal(a):  # (then a's kind is int: b can't adapt to it)
+            kb = _kind(b.type)
+            if kb in (Kind.FLOAT, Kind.UINT):
+                a = self._adapt_literal(a, Scalar(kb)) or a  # type: ignore[arg-type]
+        elif _is_int_literal(b):
+            ka = _kind(a.type)
+            if ka in (Kind.FLOAT, Kind.UINT):
+                b = self._adapt_literal(b, Scalar(ka)) or b  # type: ignore[arg-type]
         return a, b
 
     # ---- leaves ----
     def x_Number(self, e: ast.Number) -> ir.Expr:
         if e.is_float:
             f = f32(float(e.value))
-            if f in (float("inf"), float("-inf")):
+            if math.isinf(f):
                 self.bail("E041", f"float literal `{_short(e.text)}` is out of range for a 32-bit float", e.span)
             return ir.Literal(f, FLOAT, e.span)
         v = int(e.value)
@@ -228,6 +239,7 @@ class ExprContext:
             self.c.unknown_name(self.mod, e.id, e.span, self.local_names())
             raise _Bail
         if isinstance(sym, TextureSym):
+            self.resource_nodes += 1
             return ir.TextureRef(sym.name, TEXTURE, e.span)
         if isinstance(sym, TypeSym):
             self.bail("E043", f"`{e.id}` is a type, not a value", e.span, f"construct one: `{e.id}(...)`")
@@ -273,16 +285,16 @@ class ExprContext:
             self.bail("E044", f"a scalar `{t}` has no component `{attr}`", span,
                       f"make a vector first: `vec{len(attr)}(x)`" if 1 < len(attr) <= 4 else None)
         for letters in SWIZZLE_SETS:
-            if all(ch in letters for ch in attr):
+            if not attr.strip(letters):  # every character is one of `letters`
                 if not 1 <= len(attr) <= 4:
                     self.bail("E044", f"swizzle `.{attr}` has more than 4 components", span)
-                idx = tuple(letters.index(ch) for ch in attr)
+                idx = tuple(map(letters.index, attr))
                 if max(idx) >= n:
                     bad = attr[[i >= n for i in idx].index(True)]
                     self.bail("E044", f"`{t}` has no component `{bad}`", span,
                               f"`{t}` has components {letters[:n]}")
                 return idx
-        if all(ch in "xyzwrgba" for ch in attr):
+        if not attr.strip("xyzwrgba"):
             self.bail("E044", f"swizzle `.{attr}` mixes xyzw and rgba", span)
         self.bail("E044", f"`{t}` has no field `{attr}`", span,
                   f"components are {SWIZZLE_SETS[0][:n]} or {SWIZZLE_SETS[1][:n]}")
@@ -391,13 +403,13 @@ class ExprContext:
             return self._power(a, b, span, op_span)
         if op == "@":
             return self._matmul(a, b, span, op_span)
-        if not ta.is_numeric or not tb.is_numeric:
-            bad = ta if not ta.is_numeric else tb
+        ka, kb = _kind(ta), _kind(tb)
+        if ka in _NOT_NUMERIC or kb in _NOT_NUMERIC:  # (`is_numeric`, from the kinds needed anyway)
+            bad = ta if ka in _NOT_NUMERIC else tb
             hint = "use `and` / `or` for bools" if bad == BOOL and op in "&|" else None
             self.bail("E048", f"can't {_OPWORDS[op]} `{ta}` and `{tb}`", op_span,
                       hint or (f"`{bad}` is not a number" if isinstance(bad, (Scalar, Vector)) else None))
-        ka, kb = _kind(ta), _kind(tb)
-        if isinstance(ta, Matrix) or isinstance(tb, Matrix):
+        if ta.__class__ is Matrix or tb.__class__ is Matrix:
             return self._matrix_arith(op, a, b, span, op_span)
         if ka != kb:
             hint = "convert explicitly, e.g. `float(i)`" if Kind.FLOAT in (ka, kb) else "convert with `int()`/`uint()`"
@@ -406,7 +418,7 @@ class ExprContext:
         if wa != wb and wa != 1 and wb != 1:
             self.bail("E048", f"can't {_OPWORDS[op]} `{ta}` and `{tb}`: different sizes", op_span)
         n = max(wa, wb)
-        rt = _shape(ka, n)  # type: ignore[arg-type]
+        rt = ta if wa == n else tb  # the wider operand's type (one kind): no new type built
         if op in ("&", "|", "^", "<<", ">>"):
             if ka not in (Kind.INT, Kind.UINT):
                 self.bail("E048", f"`{op}` needs int or uint operands, found `{ta}` and `{tb}`", op_span)
@@ -684,6 +696,9 @@ class ExprContext:
                     self.bail("E055", f"`{b.name}` needs a texture", span)
                 coerced.append(a)
                 continue
+            if a.type == want:  # the usual case: nothing to splat, adapt or convert
+                coerced.append(a)
+                continue
             if isinstance(want, Vector) and isinstance(a.type, Scalar) or (_is_int_literal(a) and isinstance(
                     want, Vector)):
                 if _is_int_literal(a):
@@ -747,13 +762,13 @@ class _Var:
     poisoned: bool = False  # its assignment had an error: don't cascade "used before assigned"
 
 
-@dataclass
-class _Ref:
-    order: int
+class _Ref(NamedTuple):
+    """One occurrence of a local name, in program order (a list of them per name)."""
+
     path: tuple
     index: int  # the statement's index in its innermost block
     write: bool
-    stmt: object
+    stmt: ast.Stmt
 
 
 class _Scan:
@@ -761,55 +776,62 @@ class _Scan:
 
     def __init__(self) -> None:
         self.refs: dict[str, list[_Ref]] = {}
+        self.written: set[str] = set()  # the names with a write among their references
         self.loop_vars: dict[str, list[tuple]] = {}
-        self.order = 0
 
     def block(self, stmts: list[ast.Stmt], path: tuple) -> None:
         for i, s in enumerate(stmts):
             self.stmt(s, path, i)
 
-    def _names(self, e, path, i, write, stmt) -> None:
-        if e is None:
-            return
-        if isinstance(e, ast.Name):
-            self.order += 1
-            self.refs.setdefault(e.id, []).append(_Ref(self.order, path, i, write, stmt))
-            return
-        if write and isinstance(e, ast.Tuple):
-            for el in e.elts:
-                self._names(el, path, i, True, stmt)
-            return
-        if write and isinstance(e, (ast.Attribute, ast.Subscript)):
+    def _reads(self, e: ast.Expr | None, ref: _Ref) -> None:
+        """Note `ref` for every name `e` reads, in source order (an explicit stack: this visits
+        every name and operator of every function)."""
+        refs, children = self.refs, _AST_CHILDREN
+        stack = [e]
+        while stack:
+            x = stack.pop()
+            if x.__class__ is ast.Name:
+                refs.setdefault(x.id, []).append(ref)  # type: ignore[union-attr]
+                continue
+            kids = children.get(x.__class__)
+            if kids is not None:  # (None, and leaves such as numbers, have none)
+                stack.extend(reversed(kids(x)))
+
+    def _writes(self, t: ast.Expr, ref: _Ref, read: _Ref) -> None:
+        if t.__class__ is ast.Name:
+            self.refs.setdefault(t.id, []).append(ref)  # type: ignore[attr-defined]
+            self.written.add(t.id)  # type: ignore[attr-defined]
+        elif t.__class__ is ast.Tuple:
+            for el in t.elts:  # type: ignore[attr-defined]
+                self._writes(el, ref, read)
+        else:
             # `v.x = 1` reads and writes v; it can't be the declaring assignment
-            self._names(e.value, path, i, False, stmt)
-            if isinstance(e, ast.Subscript):
-                self._names(e.index, path, i, False, stmt)
-            return
-        for child in _children(e):
-            self._names(child, path, i, False, stmt)
+            self._reads(t, read)
 
     def stmt(self, s: ast.Stmt, path: tuple, i: int) -> None:
+        read = _Ref(path, i, False, s)  # shared by every name the statement reads
         if isinstance(s, ast.Assign):
-            self._names(s.value, path, i, False, s)
+            self._reads(s.value, read)
+            write = _Ref(path, i, True, s)
             for t in s.targets:
-                self._names(t, path, i, True, s)
+                self._writes(t, write, read)
         elif isinstance(s, ast.AnnAssign):
-            self._names(s.value, path, i, False, s)
-            self._names(s.target, path, i, True, s)
+            self._reads(s.value, read)
+            self._writes(s.target, _Ref(path, i, True, s), read)
         elif isinstance(s, ast.AugAssign):
-            self._names(s.value, path, i, False, s)
-            self._names(s.target, path, i, False, s)
+            self._reads(s.value, read)
+            self._reads(s.target, read)
         elif isinstance(s, (ast.ExprStmt, ast.Return)):
-            self._names(s.value, path, i, False, s)
+            self._reads(s.value, read)
         elif isinstance(s, ast.If):
-            self._names(s.test, path, i, False, s)
+            self._reads(s.test, read)
             self.block(s.body, (*path, (i, "then")))
             self.block(s.orelse, (*path, (i, "else")))
         elif isinstance(s, ast.While):
-            self._names(s.test, path, i, False, s)
+            self._reads(s.test, read)
             self.block(s.body, (*path, (i, "body")))
         elif isinstance(s, ast.For):
-            self._names(s.iter, path, i, False, s)
+            self._reads(s.iter, read)
             if isinstance(s.target, ast.Name):
                 self.loop_vars.setdefault(s.target.id, []).append((*path, (i, "body")))
             self.block(s.body, (*path, (i, "body")))
@@ -827,11 +849,6 @@ _AST_CHILDREN = {  # by the node's class: this runs for every name and operator 
     ast.Tuple: lambda e: list(e.elts),
     ast.List: lambda e: list(e.elts),
 }
-
-
-def _children(e) -> list:
-    f = _AST_CHILDREN.get(e.__class__)
-    return f(e) if f is not None else []
 
 
 def _common_prefix(paths: list[tuple]) -> tuple:
@@ -861,6 +878,7 @@ class FunctionChecker(ExprContext):
         self._decl_points: dict[tuple, list[tuple[str, bool]]] = {}
         self.had_errors = False  # a statement was dropped: don't also claim a missing return
         self.quiet_unknown = False
+        self.reading: set[int] = set()  # ids of the top-level IR statements that built resource nodes
 
     # ---- names ----
     def local_names(self) -> set[str]:
@@ -884,6 +902,7 @@ class FunctionChecker(ExprContext):
             if isinstance(v.type, TextureType) or v.readonly == "binding":
                 bound = self.spec.bindings.get(e.id)
                 assert bound is not None
+                self.resource_nodes += 1
                 return _respan(bound, e.span) if not isinstance(bound, ir.TextureRef) else \
                     ir.TextureRef(bound.name, TEXTURE, e.span)
             if v.readonly == "stage":
@@ -964,6 +983,7 @@ class FunctionChecker(ExprContext):
         if callee not in self.spec.calls:
             self.spec.calls.append(callee)
         self.use_struct(sym.return_type)
+        self.resource_nodes += 1
         return ir.Call(callee.name, tuple(values), sym.return_type, e.span)
 
     # ---- statements ----
@@ -974,7 +994,7 @@ class FunctionChecker(ExprContext):
         for name, refs in scan.refs.items():
             if name in self.vars:  # parameters are declared already
                 continue
-            if not any(r.write for r in refs):
+            if name not in scan.written:
                 continue
             if name in scan.loop_vars:
                 loops = scan.loop_vars[name]
@@ -983,7 +1003,7 @@ class FunctionChecker(ExprContext):
                     self.err("E059", f"`{name}` is both a loop variable and assigned elsewhere", outside[0].stmt.span,
                              "use another name for one of them")
                 continue  # writes inside its loop are reported by the assignment itself
-            first = min(refs, key=lambda r: r.order)
+            first = refs[0]
             if not first.write:
                 # read before any assignment in program order: Python's UnboundLocalError
                 self.vars[name] = _Var(None, name)
@@ -999,9 +1019,11 @@ class FunctionChecker(ExprContext):
 
     def block(self, stmts: list[ast.Stmt], path: tuple) -> list[ir.Stmt]:
         out: list[ir.Stmt] = []
+        points = self._decl_points
+        placeholders = False  # a Declare of this block may be left without a type (then dropped)
         for i, s in enumerate(stmts):
             pending = []
-            for name, direct in self._decl_points.get((path, i), []):
+            for name, direct in points.get((path, i), ()):
                 var = self.vars[name]
                 if direct and self._is_plain_assign(s, name):
                     var.declare = ir.Declare(var.name, VOID, None, s.span)  # the statement fills it in
@@ -1011,11 +1033,18 @@ class FunctionChecker(ExprContext):
                 var.declare = d
                 out.append(d)
                 pending.append((var, d))
-            out.extend(self.stmt(s, path, i))
+                placeholders = True
+            before = self.resource_nodes
+            produced = self.stmt(s, path, i)
+            if not path and self.resource_nodes != before:
+                self.reading.update(map(id, produced))
+            out.extend(produced)
             for var, d in pending:
                 if var.type is not None:
                     d.type = var.type
                     self.use_struct(var.type)
+        if not placeholders:  # (the statements' own Declares have their types)
+            return out
         return [s for s in out if not (isinstance(s, ir.Declare) and isinstance(s.type, VoidType))]
 
     @staticmethod
@@ -1025,8 +1054,14 @@ class FunctionChecker(ExprContext):
         return isinstance(s, ast.AnnAssign) and isinstance(s.target, ast.Name) and s.target.id == name
 
     def stmt(self, s: ast.Stmt, path: tuple, i: int) -> list[ir.Stmt]:
+        # the `s_<Node>` method, kept in the table of `check` (no syntax class is both a
+        # statement and an expression)
+        table = self._methods
+        method = table.get(s.__class__)
+        if method is None:
+            method = table[s.__class__] = getattr(type(self), "s_" + type(s).__name__)
         try:
-            return getattr(self, "s_" + type(s).__name__)(s, path, i)
+            return method(self, s, path, i)
         except _Bail:
             self.had_errors = True
             return []
@@ -1244,11 +1279,12 @@ class FunctionChecker(ExprContext):
                               "read its fields directly")
                 var.type = value.type
                 self.use_struct(value.type)
-            value_span = s.value.span if getattr(s, "value", None) is not None else t.span
-            if value.type != var.type and not (_is_int_literal(value) and self._adapt_literal(value, var.type)):
-                self.bail("E067", f"`{t.id}` is a `{var.type}`; it can't be assigned a `{value.type}`", value_span,
-                          "a variable keeps the type of its first assignment: use a new name")
-            value = self._coerce(value, var.type, value_span, f"`{t.id}`")
+            if value.type != var.type:  # (else there is nothing to coerce)
+                value_span = s.value.span if getattr(s, "value", None) is not None else t.span
+                if not (_is_int_literal(value) and self._adapt_literal(value, var.type)):
+                    self.bail("E067", f"`{t.id}` is a `{var.type}`; it can't be assigned a `{value.type}`",
+                              value_span, "a variable keeps the type of its first assignment: use a new name")
+                value = self._coerce(value, var.type, value_span, f"`{t.id}`")
             d = var.declare
             if var.direct and d is not None and isinstance(d.type, VoidType) and self._is_plain_assign(s, t.id):
                 d.type, d.value, d.span = var.type, value, s.span
@@ -1386,17 +1422,19 @@ def _check_helper(c, spec: Spec) -> None:
     errors_before = len(c.sink.items)
     body = fc.body(sym.decl.body)
     body = _finish_body(fc, body, sym.decl.name, sym.decl.name_span, errors_before)
-    _use_from_ir(spec, body)
+    _use_from_ir(spec, body, fc)
     if isinstance(sym.return_type, VoidType):
         c.error("E063", f"helper `{sym.decl.name}` returns nothing: helpers have no side effects, so it would do "
                 "nothing", sym.decl.name_span, "return a value")
     spec.function = ir.Function(spec.name, params, sym.return_type, body, sym.decl.span, sym.decl.name)
 
 
-def _use_from_ir(spec: Spec, body: list[ir.Stmt]) -> None:
+def _use_from_ir(spec: Spec, body: list[ir.Stmt], fc: FunctionChecker) -> None:
     """What the finished body reads. Taken from the IR, after dead branches of options are
-    gone, so a texture only a pruned branch sampled is not bound or reflected."""
-    blocks, textures, called = resources(body)
+    gone, so a texture only a pruned branch sampled is not bound or reflected; only the
+    statements whose checking built a texture, uniform-block or call node are walked (folding
+    and pruning only ever drop nodes, so the others read nothing)."""
+    blocks, textures, called = resources([s for s in body if id(s) in fc.reading])
     spec.uniforms = blocks
     spec.textures = textures
     spec.calls = [c for c in spec.calls if c.name in called]
@@ -1466,7 +1504,7 @@ def check_entry(c, sym: FuncSym) -> ir.EntryPoint | None:
     errors_before = len(c.sink.items)
     body = fc.body(sym.decl.body)
     body = _finish_body(fc, body, sym.decl.name, sym.decl.name_span, errors_before)
-    _use_from_ir(spec, body)
+    _use_from_ir(spec, body, fc)
     reached: list[Spec] = []
     for callee in spec.calls:
         _reach(callee, reached)

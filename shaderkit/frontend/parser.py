@@ -153,6 +153,9 @@ def _direct(callback: Callable) -> Callable:
                 items.append(c[last])
                 return build(items)
             return append
+        if not trailing and [pick[1:] for pick in picks] == [(False, 0), (True, 0)]:
+            first, rest = picks[0][0], picks[1][0]
+            return lambda c: build([c[first], *c[rest]])  # an item, then a repetition's: `x ("," x)*`
 
         def filtered(c: list) -> object:
             out: list = []
@@ -191,10 +194,31 @@ def _builder(f: Callable) -> Callable:
     return f
 
 
+class _HandUps(dict):
+    """A run of reductions that only hand their one child up (`?rule`s: ~40% of the parser's
+    steps on effects) changes the state alone, each to where the state below goes on the rule;
+    the state below stays. So the run is one step: per state below, the state it ends in, found
+    on the first need (a terminal and a rule have one: the grammar has ~20,000 such entries in
+    all, a file meets a few hundred)."""
+
+    def __init__(self, states: list[dict], term: str, rule: str):
+        super().__init__()
+        self.states, self.term, self.rule = states, term, rule
+
+    def __missing__(self, below: int) -> int:
+        gotos = self.states[below]
+        end = gotos[self.rule]
+        while type(nxt := self.states[end].get(self.term)) is tuple and nxt[2] is None:
+            end = gotos[nxt[1].rule]
+        self[below] = end
+        return end
+
+
 class _Table:
-    """lark's LALR table for the grammar, in the form one loop reads fastest: per state, a
-    terminal or rule name maps to the state to shift to (an int) or to a reduction
-    (its length, the name it reduces to, lark's callback for it: our `_Builder`'s method)."""
+    """lark's LALR table for the grammar, in the form one loop reads fastest: per state (a list
+    index), a terminal or rule name maps to the state to shift to (an int) or to a reduction
+    (its length, the name it reduces to, lark's callback for it: our `_Builder`'s method), or
+    to a run of reductions that only hand a child up (1, the state it ends in per state below, None)."""
 
     def __init__(self, lark: Lark):
         inner = lark.parser.parser.parser  # lark's LALR `_Parser`: its table and its callbacks
@@ -203,9 +227,10 @@ class _Table:
         self.end = table.end_states["file_input"]
         # keyed by identity: lark's `Rule` hashes and compares in Python (deep `__eq__`)
         reductions: dict[int, tuple] = {}
-        self.states: dict[int, dict[str, int | tuple]] = {}
+        hand_ups: dict[tuple[str, str], tuple] = {}
+        self.states: list[dict[str, int | tuple]] = [{} for _ in range(max(table.states) + 1)]
         for state, actions in table.states.items():
-            row: dict[str, int | tuple] = {}
+            row = self.states[state]
             for term, (action, arg) in actions.items():
                 if action is Shift:
                     row[term] = arg
@@ -213,44 +238,53 @@ class _Table:
                 r = reductions.get(id(arg))
                 if r is None:
                     size, callback = len(arg.expansion), inner.callbacks[arg]
-                    if size == 1 and type(callback) is ExpandSingleChild:
-                        callback = None  # a `?rule` with one child hands it up: no call at all
+                    if size == 1 and type(callback) is ExpandSingleChild and arg.origin.name != "file_input":
+                        callback = None  # a `?rule` with one child hands it up: no call, no end
                     else:
                         callback = _direct(callback)
                     r = reductions[id(arg)] = (size, arg.origin.name, callback)
+                if r[2] is None:  # where the run ends depends on the terminal, not on the state
+                    key = (term, r[1])
+                    if key not in hand_ups:
+                        hand_ups[key] = (1, _HandUps(self.states, term, r[1]), None)
+                    r = hand_ups[key]
                 row[term] = r
-            self.states[state] = row
 
     def parse(self, tokens: Iterable[Token]):
         """lark's LALR loop (`lalr_parser_state.feed_token`) over our table, with the same
         results; `tokens` ends with `$END`."""
         states, end = self.states, self.end
-        state_stack = [self.start]
-        value_stack: list = []
+        state = self.start
+        below: list[int] = []  # the states under `state`: one per value on the stack
+        values: list = []
         for tok in tokens:
             typ = tok.type
             while True:
-                act = states[state_stack[-1]].get(typ)
-                if act.__class__ is int:
-                    state_stack.append(act)
-                    value_stack.append(tok)
+                try:
+                    act = states[state][typ]
+                except KeyError:
+                    raise self._unexpected(state, tok) from None
+                if type(act) is int:
+                    below.append(state)
+                    values.append(tok)
+                    state = act
                     break
-                if act is None:
-                    raise self._unexpected(state_stack[-1], tok)
                 size, origin, callback = act
-                if callback is None:  # only the state changes
-                    state_stack[-1] = states[state_stack[-2]][origin]
+                if callback is None:  # a run of hand-ups: only the state changes (`_HandUps`)
+                    state = origin[below[-1]]
+                    continue
+                if size:
+                    children = values[-size:]
+                    del values[-size:]
+                    if size > 1:
+                        del below[1 - size:]
+                    values.append(callback(children))
                 else:
-                    if size:
-                        children = value_stack[-size:]
-                        del state_stack[-size:]
-                        del value_stack[-size:]
-                    else:
-                        children = []
-                    value_stack.append(callback(children))
-                    state_stack.append(states[state_stack[-1]][origin])
-                if state_stack[-1] == end:
-                    return value_stack[-1]
+                    values.append(callback([]))
+                    below.append(state)
+                state = states[below[-1]][origin]
+                if state == end:
+                    return values[-1]
         raise AssertionError("the token stream ended without `$END`")
 
     def _unexpected(self, state: int, tok: Token) -> Exception:
@@ -273,9 +307,13 @@ def _fast() -> tuple[Lexer, _Table] | None:
 
 def _tokens(lexer: Lexer, src: str) -> Iterator[Token]:
     tokens = lexer.tokens(src)
-    if "match" in src or "case" in src:  # the soft keywords' pass costs a step per token
+    if _has_soft_keywords(src):
         tokens = _soft_keywords(tokens)
     return tokens
+
+
+def _has_soft_keywords(src: str) -> bool:
+    return "match" in src or "case" in src  # (the soft keywords' pass costs a step per token)
 
 
 class _LexerError:
@@ -295,11 +333,16 @@ def _parse(src: str):
     lexer, table = fast
     # All tokens first, then the parse: 1 ms faster for 150 lines than the parser pulling each
     # token from the lexer's generator (measured; two deep loops interleaved run slower)
-    tokens: list = []
-    try:
-        tokens.extend(_tokens(lexer, src))
-    except (UnexpectedCharacters, DedentError, TooDeep) as e:
-        tokens.append(_LexerError(e))
+    if _has_soft_keywords(src):  # the pass reads a line ahead: a lexer error in it comes first
+        tokens: list = []
+        try:
+            tokens.extend(_soft_keywords(lexer.tokens(src)))
+        except (UnexpectedCharacters, DedentError, TooDeep) as e:
+            tokens.append(_LexerError(e))
+    else:
+        tokens, error = lexer.lex(src)
+        if error is not None:
+            tokens.append(_LexerError(error))
     return table.parse(tokens)
 
 
@@ -360,12 +403,13 @@ _PRECEDENCE = {"|": 1, "^": 2, "&": 3, "<<": 4, ">>": 4, "+": 5, "-": 5,
 
 def _start(c) -> tuple[int, int] | None:
     """Where the first positioned thing in `c` starts: a token, a node with a span, a span, or a list."""
-    if c.__class__ is Token:
+    kind = type(c)
+    if kind is Token:
         return (c.line, c.column) if c.line is not None else None
     span = getattr(c, "span", None)
-    if span.__class__ is Span:
+    if type(span) is Span:
         return span.line, span.col
-    if c.__class__ is Span:
+    if kind is Span:
         return c.line, c.col
     if isinstance(c, (list, tuple)):
         for x in c:
@@ -379,12 +423,13 @@ def _start(c) -> tuple[int, int] | None:
 
 def _end(c) -> tuple[int, int] | None:
     """Where the last positioned thing in `c` ends."""
-    if c.__class__ is Token:
+    kind = type(c)
+    if kind is Token:
         return _token_end(c) if c.line is not None else None
     span = getattr(c, "span", None)
-    if span.__class__ is Span:
+    if type(span) is Span:
         return span.end_line, span.end_col
-    if c.__class__ is Span:
+    if kind is Span:
         return c.end_line, c.end_col
     if isinstance(c, (list, tuple)):
         for x in reversed(c):
@@ -403,7 +448,8 @@ def _token_end(t: Token) -> tuple[int, int]:
 
 class _Builder:
     """Turns the parser's reductions into `ast` nodes: lark calls one method per rule, with the
-    rule's children, while it parses (no syntax tree is built first)."""
+    rule's children, while it parses (no syntax tree is built first). A token's text is read as
+    its `value`, the plain `str` the lexer matched (`str(tok)` builds a copy of it)."""
 
     def __init__(self, path: str):
         self.path = path
@@ -510,13 +556,13 @@ class _Builder:
 
     def funcdef(self, c):
         name, params, returns, body = c
-        return ast.FunctionDef(str(name), params or [], returns, body, [], self._span(c), _tok_span(self.path, name))
+        return ast.FunctionDef(name.value, params or [], returns, body, [], self._span(c), _tok_span(self.path, name))
 
     def parameters(self, c):
         return list(c)
 
     def param(self, c):
-        return ast.Param(str(c[0]), c[1], c[2], self._span(c))
+        return ast.Param(c[0].value, c[1], c[2], self._span(c))
 
     def star_param(self, c):
         return ast.Param("*", None, None, self._span(c))
@@ -524,7 +570,7 @@ class _Builder:
     def classdef(self, c):
         name, arguments, body = c
         args, kws = arguments if arguments is not None else ([], [])
-        return ast.ClassDef(str(name), args, kws, body, [], self._span(c), _tok_span(self.path, name))
+        return ast.ClassDef(name.value, args, kws, body, [], self._span(c), _tok_span(self.path, name))
 
     def decorated(self, c):
         target = c[-1]
@@ -597,16 +643,16 @@ class _Builder:
             right_run = runs.pop()
             left = operands.pop()
             level_l, count_l = runs.pop()
-            level = prec[op]
+            level = prec[op.value]
             if right_run[1] > MAX_CHAIN:  # the right operand's run is complete
                 raise _ChainTooLong(right.span)
-            operands.append(ast.BinOp(str(op), left, right, left.span.to(right.span), _tok_span(path, op)))
+            operands.append(ast.BinOp(op.value, left, right, left.span.to(right.span), _tok_span(path, op)))
             runs.append((level, count_l + 1 if level_l == level else 2))
 
         for i in range(1, len(c), 2):
             op = c[i]
-            level = prec[op]
-            while ops and prec[ops[-1]] >= level:
+            level = prec[op.value]  # (a token as the key would compare with `Token.__eq__`, in Python)
+            while ops and prec[ops[-1].value] >= level:
                 reduce()
             level_l, count_l = runs[-1]
             if level_l != level and count_l > MAX_CHAIN:  # the left operand's run is complete
@@ -621,7 +667,7 @@ class _Builder:
         return operands[-1]
 
     def unary(self, c):
-        return ast.UnaryOp(str(c[0]), c[1], self._span(c))
+        return ast.UnaryOp(c[0].value, c[1], self._span(c))
 
     def power(self, c):
         base, _, exp = c
@@ -639,7 +685,7 @@ class _Builder:
         return args, kws
 
     def kwarg(self, c):
-        return ast.Keyword(str(c[0]), c[1], self._span(c))
+        return ast.Keyword(c[0].value, c[1], self._span(c))
 
     def getitem(self, c):
         span = self._span(c)
@@ -651,14 +697,14 @@ class _Builder:
         return c[0]
 
     def getattr(self, c):
-        return ast.Attribute(c[0], str(c[1]), self._span(c), _tok_span(self.path, c[1]))
+        return ast.Attribute(c[0], c[1].value, self._span(c), _tok_span(self.path, c[1]))
 
     def name(self, c):
-        return ast.Name(str(c[0]), _tok_span(self.path, c[0]))
+        return ast.Name(c[0].value, _tok_span(self.path, c[0]))
 
     def number(self, c):
         tok = c[0]
-        written = str(tok)
+        written = tok.value
         text = written.replace("_", "") if "_" in written else written
         span = _tok_span(self.path, tok)
         try:
