@@ -5,9 +5,10 @@ Creating a dataclass compiles the source of each generated method (`__init__`, `
 tree and the types are ~75 classes, so that alone was ~80 ms of every cold `shaderkit compile`.
 Here the methods' source text is the key of a cache of code objects (marshal, on disk next to
 the grammar cache): a later process runs the same `exec` on the compiled code instead of the text.
-The classes are the standard library's in every respect (`fields`, `replace`, `is_dataclass`);
-only the compile step is skipped. Where `dataclasses` is not the one this was written against
-(Python 3.13 builds the methods differently, and faster), this is plain `dataclasses.dataclass`.
+The classes are the standard library's (`fields`, `replace`, `is_dataclass`, equality, hashing),
+but for the compile step skipped and, outside the tests, a frozen class's frozen check (below).
+Where `dataclasses` is not the one this was written against (Python 3.13 builds the methods
+differently, and faster), this is plain `dataclasses.dataclass`.
 """
 
 from __future__ import annotations
@@ -17,7 +18,6 @@ import dataclasses
 import inspect
 import marshal
 import os
-import re
 import sys
 import threading
 from importlib.util import MAGIC_NUMBER
@@ -91,8 +91,6 @@ def _create_fn(name, args, body, *, globals=None, locals=None, return_type=datac
         locals["_return_type"] = return_type
         return_annotation = "->_return_type"
     args = ",".join(args)
-    if name == "__init__" and getattr(_FAST_FROZEN_INIT, "active", False):
-        body = [_dict_store(b) for b in body]
     body = "\n".join(f"  {b}" for b in body)
     txt = f" def {name}({args}){return_annotation}:\n{body}"
     local_vars = ", ".join(locals.keys())
@@ -108,17 +106,25 @@ def _create_fn(name, args, body, *, globals=None, locals=None, return_type=datac
     return ns["__create_fn__"](**locals)
 
 
-# A frozen dataclass's `__init__` stores each field with `object.__setattr__(self, name, value)`
-# (a global lookup, an attribute lookup and a call: 5x the cost of a plain class's `__init__`).
-# Where the instance keeps its fields in `__dict__` (no `__slots__`), storing into the dict is
-# the same effect: the IR, the syntax tree and spans are built thousands of times a compile.
-_FROZEN_STORE = re.compile(r"^__dataclass_builtins_object__\.__setattr__\(self,('[A-Za-z_][A-Za-z_0-9]*'),(.*)\)$")
-_FAST_FROZEN_INIT = threading.local()  # set for our own class only (another thread may build one)
+# A frozen dataclass's `__init__` stores each field with `object.__setattr__` (a Python-level
+# call each), and its `__setattr__` override keeps CPython from specialising attribute stores;
+# the IR, the syntax tree and spans are built and read thousands of times a compile (7% of its
+# instructions: bench/bench_compile.py --instructions). So a frozen class (without `__slots__`)
+# is built as the same class less the frozen check: the same fields, `__init__`, `__eq__` and
+# field-based `__hash__` (`unsafe_hash` is what frozen + eq give). The test suite sets
+# SHADERKIT_CHECK_FROZEN=1 (tests/conftest.py), which keeps frozen classes frozen, so an
+# assignment to a frozen field still fails the tests.
+CHECK_FROZEN = os.environ.get("SHADERKIT_CHECK_FROZEN") == "1"
 
 
-def _dict_store(line: str) -> str:
-    m = _FROZEN_STORE.match(line)
-    return f"self.__dict__[{m.group(1)}]={m.group(2)}" if m else line
+def _unfrozen(c: type, kwargs: dict) -> dict:
+    """`kwargs` for `c` without the frozen check, where that changes nothing else."""
+    if (CHECK_FROZEN or not kwargs.get("frozen", False) or kwargs.get("slots", False)
+            or any("__slots__" in k.__dict__ for k in c.__mro__[:-1])
+            or any(getattr(getattr(k, "__dataclass_params__", None), "frozen", False) for k in c.__mro__[1:])):
+        return kwargs  # (a subclass of a class that stays frozen must stay frozen too)
+    hashed = kwargs.get("eq", True) and not kwargs.get("unsafe_hash", False) and "__hash__" not in c.__dict__
+    return kwargs | {"frozen": False, "unsafe_hash": hashed or kwargs.get("unsafe_hash", False)}
 
 
 def dataclass(cls=None, /, **kwargs):
@@ -129,12 +135,9 @@ def dataclass(cls=None, /, **kwargs):
             return dataclasses.dataclass(c, **kwargs)
         with _LOCK:
             dataclasses._create_fn = _create_fn
-            _FAST_FROZEN_INIT.active = (kwargs.get("frozen", False) and not kwargs.get("slots", False)
-                                        and not any("__slots__" in k.__dict__ for k in c.__mro__[:-1]))
             try:
-                return dataclasses.dataclass(c, **kwargs)
+                return dataclasses.dataclass(c, **_unfrozen(c, kwargs))
             finally:
                 dataclasses._create_fn = _ORIGINAL
-                _FAST_FROZEN_INIT.active = False
 
     return wrap if cls is None else wrap(cls)

@@ -1,10 +1,14 @@
 """shaderkit.dataclass_cache.dataclass makes the standard library's dataclasses: same fields,
-equality, hashing, frozenness, `replace`, defaults; only how the methods are compiled differs
-(and a frozen class's `__init__` stores through `__dict__`, to the same effect)."""
+equality, hashing, frozenness (under the tests, SHADERKIT_CHECK_FROZEN=1), `replace`, defaults;
+only how the methods are compiled differs, and outside the tests a frozen class is built without
+its frozen check, every other method the same."""
 
 from __future__ import annotations
 
 import dataclasses
+import os
+import subprocess
+import sys
 
 import pytest
 
@@ -57,3 +61,50 @@ def test_default_factories_are_fresh_per_instance() -> None:
     a, b = Plain(), Plain()
     a.items.append(1)
     assert b.items == []
+
+
+def test_the_suite_checks_frozen_classes_frozen() -> None:
+    from shaderkit.diagnostics import Span
+
+    assert os.environ.get("SHADERKIT_CHECK_FROZEN") == "1"
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        Span("f", 1, 1, 1, 2).line = 3  # type: ignore[misc]
+
+
+_OUTSIDE_THE_TESTS = """
+import dataclasses
+from shaderkit.dataclass_cache import dataclass
+from shaderkit.diagnostics import Span
+
+@dataclass(frozen=True)
+class Point:
+    x: int
+    y: int = 2
+
+@dataclass(frozen=True, eq=False)
+class Node:
+    x: int
+
+@dataclass(frozen=True, slots=True)
+class Slotted:
+    a: int
+
+a, b = Span("f", 1, 2, 3, 4), Span("f", 1, 2, 3, 4)
+assert a == b and hash(a) == hash(b) and a is not b and hash(a) == hash(("f", 1, 2, 3, 4))
+assert hash(Point(1)) == hash((1, 2)) and Point(1) == Point(1, 2) and {Point(1): 0}[Point(1, 2)] == 0
+n = Node(1)  # eq=False: identity equality and hashing, as the standard library's
+assert n == n and n != Node(1) and hash(n) == object.__hash__(n)
+assert dataclasses.replace(Point(1), y=5) == Point(1, 5) and repr(Point(1)) == "Point(x=1, y=2)"
+a.line = 9  # no frozen check outside the tests
+try:
+    Slotted(1).a = 2
+except dataclasses.FrozenInstanceError:
+    print("slotted stays frozen")
+"""
+
+
+def test_outside_the_tests_a_frozen_class_keeps_equality_and_hashing_without_the_check() -> None:
+    env = {k: v for k, v in os.environ.items() if k != "SHADERKIT_CHECK_FROZEN"}
+    run = subprocess.run([sys.executable, "-c", _OUTSIDE_THE_TESTS], capture_output=True, text=True, env=env)
+    assert run.returncode == 0, run.stderr
+    assert run.stdout.strip() == "slotted stays frozen"
