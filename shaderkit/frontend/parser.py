@@ -401,43 +401,49 @@ _PRECEDENCE = {"|": 1, "^": 2, "&": 3, "<<": 4, ">>": 4, "+": 5, "-": 5,
                "*": 6, "/": 6, "//": 6, "%": 6, "@": 6}
 
 
-def _start(c) -> tuple[int, int] | None:
-    """Where the first positioned thing in `c` starts: a token, a node with a span, a span, or a list."""
-    kind = type(c)
-    if kind is Token:
-        return (c.line, c.column) if c.line is not None else None
-    span = getattr(c, "span", None)
-    if type(span) is Span:
-        return span.line, span.col
-    if kind is Span:
-        return c.line, c.col
-    if isinstance(c, (list, tuple)):
-        for x in c:
-            r = _start(x)
+def _start(items: list | tuple) -> tuple[int, int] | None:
+    """Where the first positioned thing in `items` starts: a token, a node with a span, a span,
+    or (searched in turn) a list or tuple of them. One call walks the sequence: a call per child
+    cost more than the reads."""
+    for c in items:
+        kind = type(c)
+        if kind is Token:
+            if c.line is not None:
+                return c.line, c.column
+            continue
+        span = getattr(c, "span", None)
+        if type(span) is Span:
+            return span.line, span.col
+        if kind is Span:
+            return c.line, c.col
+        if isinstance(c, (list, tuple)):
+            r = _start(c)
             if r is not None:
                 return r
-    elif isinstance(c, Token) and c.line is not None:
-        return c.line, c.column
+        elif isinstance(c, Token) and c.line is not None:
+            return c.line, c.column
     return None
 
 
-def _end(c) -> tuple[int, int] | None:
-    """Where the last positioned thing in `c` ends."""
-    kind = type(c)
-    if kind is Token:
-        return _token_end(c) if c.line is not None else None
-    span = getattr(c, "span", None)
-    if type(span) is Span:
-        return span.end_line, span.end_col
-    if kind is Span:
-        return c.end_line, c.end_col
-    if isinstance(c, (list, tuple)):
-        for x in reversed(c):
-            r = _end(x)
+def _end(items: list | tuple) -> tuple[int, int] | None:
+    """Where the last positioned thing in `items` ends (as `_start`, from the end)."""
+    for c in reversed(items):
+        kind = type(c)
+        if kind is Token:
+            if c.line is not None:
+                return _token_end(c)
+            continue
+        span = getattr(c, "span", None)
+        if type(span) is Span:
+            return span.end_line, span.end_col
+        if kind is Span:
+            return c.end_line, c.end_col
+        if isinstance(c, (list, tuple)):
+            r = _end(c)
             if r is not None:
                 return r
-    elif isinstance(c, Token) and c.line is not None:
-        return _token_end(c)
+        elif isinstance(c, Token) and c.line is not None:
+            return _token_end(c)
     return None
 
 
@@ -459,17 +465,10 @@ class _Builder:
 
         (lark's propagate_positions would do this for every rule, inlined ones included, and
         triples the parse time; rules whose span starts with a keyword keep it with `!`.)"""
-        start = end = None
-        for c in children:
-            start = _start(c)
-            if start is not None:
-                break
+        start = _start(children)
         if start is None:
             return Span(self.path, 1, 1, 1, 1)
-        for c in reversed(children):
-            end = _end(c)
-            if end is not None:
-                break
+        end = _end(children)
         return Span(self.path, start[0], start[1], end[0], end[1])
 
     # ---- module and statements ----
