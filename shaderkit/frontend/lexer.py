@@ -27,8 +27,8 @@ try:
 except ImportError:  # each terminal may start with any character: no dispatch
     _re_compiler = _re_constants = _re_parser = None
 
-_OPEN = frozenset({"LPAR", "LSQB", "LBRACE"})
-_CLOSE = frozenset({"RPAR", "RSQB", "RBRACE"})
+# how each bracket changes the depth: one look-up per token for both kinds
+_BRACKETS = {"LPAR": 1, "LSQB": 1, "LBRACE": 1, "RPAR": -1, "RSQB": -1, "RBRACE": -1}
 _TAB_LEN = 8  # lark's PythonIndenter
 _ASCII = [chr(i) for i in range(128)]
 _ASCII_SET = frozenset(_ASCII)
@@ -116,9 +116,10 @@ class Lexer:
         """The tokens of `text` through `$END`; or those before the first error, and the error
         (`UnexpectedCharacters`, `DedentError` or `TooDeep`), to raise where the parser gets to it."""
         by_first, full, keywords, ignore = self._by_first.get, self._match, self._keywords, self._ignore
-        bound, opening, closing = self._max_nesting, _OPEN, _CLOSE
+        bound, brackets = self._max_nesting, _BRACKETS
         new = str.__new__
-        pos, line, line_start, end_of_text = 0, 1, 0, len(text)
+        # (`before` is the offset before the line's first character: a column is `pos - before`)
+        pos, line, before, end_of_text = 0, 1, -1, len(text)
         paren, levels = 0, [0]
         too_deep = False  # paren > bound or len(levels) > bound: raised at the next token, as lark's chain did
         tok = None  # the last token scanned (not an ignored one)
@@ -127,19 +128,25 @@ class Lexer:
         while pos < end_of_text:
             m = by_first(text[pos], full)(text, pos)
             if m is None:
-                return out, UnexpectedCharacters(text, pos, line, pos - line_start + 1, allowed=self._allowed)
+                return out, UnexpectedCharacters(text, pos, line, pos - before, allowed=self._allowed)
             name = m.lastgroup
             end = m.end(name)
             value = text[pos:end]
             kw = keywords.get(name)
             typ = name if kw is None else kw.get(value, name)
             t = new(Token, value)  # (made for an ignored one too: they are rare, blanks go with the token before)
-            t.type, t.value, t.start_pos, t.end_pos = typ, value, pos, end
-            t.line, t.column = line, pos - line_start + 1
+            # (one store a statement: a 4-tuple assignment builds and unpacks a tuple per token)
+            t.type = typ
+            t.value = value
+            t.start_pos = pos
+            t.end_pos = end
+            t.line = line
+            t.column = pos - before
             if "\n" in value:
                 line += value.count("\n")
-                line_start = pos + value.rindex("\n") + 1
-            t.end_line, t.end_column = line, end - line_start + 1
+                before = pos + value.rindex("\n")
+            t.end_line = line
+            t.end_column = end - before
             pos = m.end()
             if name in ignore:
                 continue
@@ -171,11 +178,10 @@ class Lexer:
             if too_deep:
                 return out, TooDeep(tok)
             append(tok)
-            if typ in opening:
-                paren += 1
+            step = brackets.get(typ)
+            if step is not None:  # (after a closing one too_deep stays False: it was, to get here)
+                paren += step
                 too_deep = paren > bound
-            elif typ in closing:
-                paren -= 1
         while len(levels) > 1:
             levels.pop()
             append(Token.new_borrow_pos("_DEDENT", "", tok) if tok else Token("_DEDENT", "", 0, 0, 0, 0, 0, 0))
