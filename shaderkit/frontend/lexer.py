@@ -123,8 +123,7 @@ class Lexer:
         paren, levels = 0, [0]
         too_deep = False  # paren > bound or len(levels) > bound: raised at the next token, as lark's chain did
         tok = None  # the last token scanned (not an ignored one)
-        out: list[Token] = []
-        append = out.append
+        out: list[Token] = []  # (`out.append(t)` runs inline; a bound `append` local is a call)
         while pos < end_of_text:
             m = by_first(text[pos], full)(text, pos)
             if m is None:
@@ -157,7 +156,7 @@ class Lexer:
                     continue
                 if too_deep:
                     return out, TooDeep(tok)
-                append(tok)
+                out.append(tok)
                 indent_str = value.rsplit("\n", 1)[1]
                 indent = indent_str.count(" ") + indent_str.count("\t") * _TAB_LEN
                 if indent > levels[-1]:
@@ -165,11 +164,11 @@ class Lexer:
                     indent_tok = Token.new_borrow_pos("_INDENT", indent_str, tok)
                     if len(levels) > bound:
                         return out, TooDeep(indent_tok)
-                    append(indent_tok)
+                    out.append(indent_tok)
                 else:
                     while indent < levels[-1]:
                         levels.pop()
-                        append(Token.new_borrow_pos("_DEDENT", indent_str, tok))
+                        out.append(Token.new_borrow_pos("_DEDENT", indent_str, tok))
                     if indent != levels[-1]:
                         expected = levels[-1]
                         return out, DedentError(f"Unexpected dedent to column {indent}. Expected dedent to {expected}")
@@ -177,18 +176,18 @@ class Lexer:
                 continue
             if too_deep:
                 return out, TooDeep(tok)
-            append(tok)
+            out.append(tok)
             step = brackets.get(typ)
             if step is not None:  # (after a closing one too_deep stays False: it was, to get here)
                 paren += step
                 too_deep = paren > bound
         while len(levels) > 1:
             levels.pop()
-            append(Token.new_borrow_pos("_DEDENT", "", tok) if tok else Token("_DEDENT", "", 0, 0, 0, 0, 0, 0))
+            out.append(Token.new_borrow_pos("_DEDENT", "", tok) if tok else Token("_DEDENT", "", 0, 0, 0, 0, 0, 0))
         # what lark's parser appends: the end, at the last token it was given, or (as lark does
         # for a last token whose text is empty, a dedent) at the start of the file
         last = out[-1] if out else None
-        append(Token.new_borrow_pos("$END", "", last) if last else Token("$END", "", 0, 1, 1))
+        out.append(Token.new_borrow_pos("$END", "", last) if last else Token("$END", "", 0, 1, 1))
         return out, None
 
 
