@@ -551,7 +551,7 @@ class _BodyWriter:
         x = self.operand(e.operand, UNARY)
         if e.op is ir.UnaryOp.NEG and x.startswith("-"):
             x = f"({x})"  # `--x` would be a decrement
-        return f"{self.d.unary[e.op.name]}{x}", UNARY
+        return f"{self.d.unary[e.op._name_]}{x}", UNARY
 
     def binary(self, e: ir.Binary) -> tuple[str, int]:
         op = e.op
@@ -571,9 +571,11 @@ class _BodyWriter:
             # `*` on two GLSL matrices is the matrix product; the IR's MUL is component-wise.
             return self.call("matrixCompMult", [self.text(e.left), self.text(e.right)]), PRIMARY
         if isinstance(e.type, Vector) and op in ir.COMPARISONS:  # (hashing an Enum is a Python call)
-            fn = self.d.vector_compare[op.name]
+            fn = self.d.vector_compare[op._name_]
             return self.call(fn, [self.text(e.left), self.text(e.right)]), PRIMARY
-        spelled, prec = self.d.binary[op.name]  # uint `//` and `%` are the plain operators
+        # `_name_`, not `.name`: the member's plain attribute, where `.name` is a Python-level
+        # property (two calls per operator); uint `//` and `%` are the plain operators
+        spelled, prec = self.d.binary[op._name_]
         left = self.operand(e.left, prec)
         right = self.operand(e.right, prec + 1)  # left-associative
         return f"{left} {spelled} {right}", prec
@@ -600,7 +602,7 @@ class _BodyWriter:
             return None
         if v.type != s.target.type or _key(v.left) != _key(s.target):  # (the structural key last)
             return None
-        spelled = self.d.binary[v.op.name][0]
+        spelled = self.d.binary[v.op._name_][0]
         return f"{self.text(s.target)} {spelled}= {self.text(v.right)};"
 
     # -- statements

@@ -131,7 +131,7 @@ def wgsl_name_is_free(name: str) -> bool:
 
 
 def _scalar_name(kind: Kind) -> str:
-    return _table()["types"][kind.value]
+    return _table()["types"][kind._value_]  # (`_value_`: `.value` is a Python-level property)
 
 
 def wgsl_type(t: Type, *, uniform: bool = False) -> str:
@@ -1119,7 +1119,7 @@ class _FnWriter:
                 return _E(f"{_wrap(operand, P_MUL)} * {_float_text(-1.0)}", P_MUL, "*")
             if isinstance(t, (Scalar, Vector)) and t.kind is Kind.UINT:  # nor unsigned negation
                 return _E(f"{m.zero(t)} - {_wrap(operand, P_MUL)}", P_ADD, "-")
-        spelled = self.m.table["unary"][e.op.value]
+        spelled = self.m.table["unary"][e.op._value_]
         inner = _wrap(operand, P_UNARY)
         if inner.startswith(spelled) and spelled == "-":
             inner = f"({inner})"  # `--x` would read as a decrement
@@ -1143,7 +1143,7 @@ class _FnWriter:
             special = self.matrix_arith(op, left, right, lt, rt, e.type)
             if special is not None:
                 return special
-        spelled, cls, equal_shapes = _binary_spellings()[op.value]
+        spelled, cls, equal_shapes = _binary_spellings()[op._value_]  # (`.value`: a Python property)
         if equal_shapes:  # splat a scalar next to a vector
             shape = lt if isinstance(lt, Vector) else rt
             left, right = self._fit(left, lt, shape), self._fit(right, rt, shape)
