@@ -202,7 +202,8 @@ def _assign_keyed(
 
 def _assign(names: Iterable[str], reserved: Collection[str], taken: set[str]) -> dict[str, str]:
     """`_assign_keyed` where each name is its own key (IR names unique in their scope)."""
-    return _assign_keyed(((n, n) for n in names), reserved, taken)
+    names = list(names)
+    return _assign_keyed(zip(names, names, strict=True), reserved, taken)  # (C, not a generator)
 
 
 # ---------------------------------------------------------------------------------------------

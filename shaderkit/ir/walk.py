@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
+from operator import attrgetter
 from typing import TypeVar
 
 from shaderkit.ir import nodes as ir
@@ -14,16 +15,17 @@ _F = TypeVar("_F", bound=Callable)
 # A dict from node class to its children, not a `match`: a leaf went through every case (ten
 # isinstance checks), and every backend and the checker walk every expression. A class not in
 # the table (a leaf, or a backend's subclass of a node) is looked up along its bases once.
+# `attrgetter` where it gives the tuple itself: a C call, not a Python frame per node.
 _CHILDREN: dict[type, Callable[[ir.Expr], tuple[ir.Expr, ...]]] = {
     ir.FieldAccess: lambda e: (e.base,),
     ir.Swizzle: lambda e: (e.base,),
-    ir.Index: lambda e: (e.base, e.index),
+    ir.Index: attrgetter("base", "index"),
     ir.Unary: lambda e: (e.operand,),
-    ir.Binary: lambda e: (e.left, e.right),
-    ir.Select: lambda e: (e.cond, e.if_true, e.if_false),
-    ir.Call: lambda e: e.args,
-    ir.BuiltinCall: lambda e: e.args,
-    ir.Construct: lambda e: e.args,
+    ir.Binary: attrgetter("left", "right"),
+    ir.Select: attrgetter("cond", "if_true", "if_false"),
+    ir.Call: attrgetter("args"),
+    ir.BuiltinCall: attrgetter("args"),
+    ir.Construct: attrgetter("args"),
     ir.Convert: lambda e: (e.operand,),
 }
 
@@ -143,7 +145,7 @@ def body_facts(body: list[ir.Stmt]) -> BodyFacts:
     used_structs: dict[str, StructType] = {}
     floor_ops: set[tuple[ir.BinaryOp, Type]] = set()
     names: list[str] = []  # the Local reads of the statement being walked
-    table, local, stage_input, binary = _CHILDREN, ir.Local, ir.StageInput, ir.Binary  # (closure cells)
+    table, local, stage_input, binary, literal = _CHILDREN, ir.Local, ir.StageInput, ir.Binary, ir.Literal  # (cells)
 
     def visit(x: ir.Expr) -> None:  # pre-order, as `expressions` (recursion is the faster here)
         cls, t = x.__class__, x.type  # (the IR's node and type classes have no subclasses)
@@ -155,6 +157,8 @@ def body_facts(body: list[ir.Stmt]) -> BodyFacts:
             return
         if cls is stage_input:
             reads[x.name] = None
+            return
+        if cls is literal:  # (the commonest leaf after Local: no children to look up)
             return
         if cls is binary and x.op in _FLOOR_OPS and kind_of(t) is Kind.INT:
             floor_ops.add((x.op, t))
