@@ -171,7 +171,26 @@ def glsl_name(name: str, *, member: bool = False) -> str:
     return glsl_identifier(name, d.field_reserved if member else d.module_reserved)
 
 
-def _fresh(base: str, taken: set[str]) -> str:
+class _Taken:
+    """The names in use in one scope: a dialect's reserved words (a shared frozenset of ~450,
+    not copied into every scope's set: ~9,000 set inserts a compile, 1M of the emitters' 17M
+    instructions) and
+    the names claimed on top of them."""
+
+    __slots__ = ("reserved", "names")
+
+    def __init__(self, reserved: frozenset[str], names: Iterable[str] = ()) -> None:
+        self.reserved = reserved
+        self.names = set(names)
+
+    def __contains__(self, name: str) -> bool:
+        return name in self.names or name in self.reserved
+
+    def add(self, name: str) -> None:
+        self.names.add(name)
+
+
+def _fresh(base: str, taken: _Taken) -> str:
     cand, i = base, 1
     while cand in taken:
         cand = f"{base}{i}" if base.endswith("_") else f"{base}_{i}"
@@ -181,7 +200,7 @@ def _fresh(base: str, taken: set[str]) -> str:
 
 
 def _assign_keyed(
-    wanted: Iterable[tuple[str, str]], reserved: Collection[str], taken: set[str]
+    wanted: Iterable[tuple[str, str]], reserved: Collection[str], taken: _Taken
 ) -> dict[str, str]:
     """Deterministic, distinct GLSL names for `(key, user name)` pairs, none in `taken` (which
     grows). Names already legal and free are placed first, so a renamed one never steals a
@@ -200,7 +219,7 @@ def _assign_keyed(
     return {key: out[key] for key in order}
 
 
-def _assign(names: Iterable[str], reserved: Collection[str], taken: set[str]) -> dict[str, str]:
+def _assign(names: Iterable[str], reserved: Collection[str], taken: _Taken) -> dict[str, str]:
     """`_assign_keyed` where each name is its own key (IR names unique in their scope)."""
     names = list(names)
     return _assign_keyed(zip(names, names, strict=True), reserved, taken)  # (C, not a generator)
@@ -332,11 +351,9 @@ def _name_globals(
     d: Dialect, program: ir.Program, entry: ir.EntryPoint, reach: _Reach, wrapper: dict[str, str]
 ) -> _Globals:
     module_reserved = d.module_reserved
-    taken = set(module_reserved)
     helpers = dict(d.helpers)
-    taken |= set(helpers.values())
     io_fixed = dict(wrapper)  # generated interface names (out_color, out_data, OutData)
-    taken |= set(io_fixed.values())
+    taken = _Taken(module_reserved, [*helpers.values(), *io_fixed.values()])
 
     # The stage interface names follow the user's fields and resources (engines bind by them).
     io_user: list[tuple[str, str]] = []
@@ -366,7 +383,7 @@ def _name_globals(
     field_reserved = d.field_reserved
     field_maps: dict[str, dict[str, str]] = {}
     for s in [*reach.structs, *(b.type for b in blocks)]:
-        field_maps[s.name] = _assign([f.name for f in s.fields], field_reserved, set(field_reserved))
+        field_maps[s.name] = _assign([f.name for f in s.fields], field_reserved, _Taken(field_reserved))
     return _Globals(
         structs=structs,
         fields=field_maps,
@@ -430,7 +447,7 @@ class _BodyWriter:
     """Writes one function's statements and expressions with a fixed local-name map."""
 
     def __init__(
-        self, d: Dialect, g: _Globals, locals_: dict[str, str], w: Writer, taken: set[str], floats: FloatTexts
+        self, d: Dialect, g: _Globals, locals_: dict[str, str], w: Writer, taken: _Taken, floats: FloatTexts
     ):
         self.d = d
         self.g = g
@@ -884,8 +901,7 @@ class _GlslWriter:
         # function (the writer itself calls some the user never wrote: `clamp` for `saturate`).
         reserved = self.d.module_reserved
         names = _local_names([n for n, _ in fn.params], facts_of(self.p, fn.body))
-        taken = self.g.visible()  # (a new set: one copy of the reserved words, not two)
-        taken |= reserved
+        taken = _Taken(reserved, self.g.visible())
         locals_ = _assign(names, reserved, taken)
         floats = per_program(self.p, ("float literals",), lambda: FloatTexts(_float_literal))
         body = _BodyWriter(self.d, self.g, locals_, self.w, taken, floats)
@@ -897,8 +913,7 @@ class _GlslWriter:
 
     def main(self) -> None:
         stage, e, w, g = self.e.stage, self.e, self.w, self.g
-        taken = g.all()  # (a new set)
-        taken |= self.d.module_reserved
+        taken = _Taken(self.d.module_reserved, g.all())
         entry_fn = g.functions[e.name]
         arg = self.stage_input()
         call = f"{entry_fn}({arg})" if arg is not None else f"{entry_fn}()"
