@@ -172,10 +172,9 @@ def glsl_name(name: str, *, member: bool = False) -> str:
 
 
 class _Taken:
-    """The names in use in one scope: a dialect's reserved words (a shared frozenset of ~450,
-    not copied into every scope's set: ~9,000 set inserts a compile, 1M of the emitters' 17M
-    instructions) and
-    the names claimed on top of them."""
+    """The names in use in one scope: the names claimed on top of a dialect's reserved words,
+    which stay one shared frozenset (~450 words): copying them into each scope's set was
+    ~9,000 set inserts a compile, 1M of the emitters' 17M instructions."""
 
     __slots__ = ("reserved", "names")
 
