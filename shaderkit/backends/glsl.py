@@ -441,6 +441,11 @@ def _literal(lit: ir.Literal, spell_float: Callable[[float], str]) -> tuple[str,
 # ---------------------------------------------------------------------------------------------
 # Function bodies
 
+# Operators `binary` tests every node against, as module names: 3.11 does not specialise a load
+# from a class, so each `ir.BinaryOp.POW` in a per-node test is a generic lookup (~5x a global's).
+_CALL_OPS = (ir.BinaryOp.FLOOR_DIV, ir.BinaryOp.FLOOR_MOD, ir.BinaryOp.POW)
+_MUL = ir.BinaryOp.MUL
+
 
 class _BodyWriter:
     """Writes one function's statements and expressions with a fixed local-name map."""
@@ -572,7 +577,9 @@ class _BodyWriter:
 
     def binary(self, e: ir.Binary) -> tuple[str, int]:
         op = e.op
-        if op is ir.BinaryOp.FLOOR_DIV or op is ir.BinaryOp.FLOOR_MOD:
+        if op in _CALL_OPS:  # (rare: one test for the floor operators and pow)
+            if op is ir.BinaryOp.POW:
+                return self.call("pow", [self.text(e.left), self.text(e.right)]), PRIMARY
             kind = kind_of(e.left.type)
             if kind is Kind.FLOAT:
                 if op is ir.BinaryOp.FLOOR_DIV:
@@ -582,9 +589,7 @@ class _BodyWriter:
             if kind is Kind.INT:
                 name = self.g.helpers["floor_div" if op is ir.BinaryOp.FLOOR_DIV else "floor_mod"]
                 return self.call(name, [self.splat(e.left, e.type), self.splat(e.right, e.type)]), PRIMARY
-        if op is ir.BinaryOp.POW:
-            return self.call("pow", [self.text(e.left), self.text(e.right)]), PRIMARY
-        if op is ir.BinaryOp.MUL and _is_matrix(e.left.type) and _is_matrix(e.right.type):
+        if op is _MUL and _is_matrix(e.left.type) and _is_matrix(e.right.type):
             # `*` on two GLSL matrices is the matrix product; the IR's MUL is component-wise.
             return self.call("matrixCompMult", [self.text(e.left), self.text(e.right)]), PRIMARY
         if isinstance(e.type, Vector) and op in ir.COMPARISONS:  # (hashing an Enum is a Python call)

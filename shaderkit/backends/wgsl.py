@@ -91,6 +91,10 @@ P_PRIMARY, P_UNARY, P_MUL, P_ADD, P_SHIFT, P_REL, P_BIT, P_LOGIC = range(8)
 # A comparison with `<`/`>` inside an argument list can be read as a template list
 # (`vec2<bool>(a < b, c > d)` parses as `a<b, c>`), so those are parenthesised there.
 _ANGLE_OPS = frozenset({"<", "<=", ">", ">="})
+# Operators `binary` writes its own way, as module tuples: 3.11 does not specialise a load from
+# a class, so each `BinaryOp.POW` in a per-node test is a generic lookup (~5x a global's cost).
+_CALL_OPS = (BinaryOp.FLOOR_DIV, BinaryOp.FLOOR_MOD, BinaryOp.POW)
+_EQUALITY_OPS = (BinaryOp.EQ, BinaryOp.NE)
 
 
 @cache
@@ -1129,13 +1133,13 @@ class _FnWriter:
         op = e.op
         lt, rt = e.left.type, e.right.type
         left, right = self.expr(e.left), self.expr(e.right)
-        if op is BinaryOp.FLOOR_DIV:
-            return self.floor_div(e, left, right)
-        if op is BinaryOp.FLOOR_MOD:
-            return self.floor_mod(e.type, e.left.type, e.right.type, left, right)
-        if op is BinaryOp.POW:
+        if op in _CALL_OPS:  # (rare: one test for the three)
+            if op is BinaryOp.FLOOR_DIV:
+                return self.floor_div(e, left, right)
+            if op is BinaryOp.FLOOR_MOD:
+                return self.floor_mod(e.type, e.left.type, e.right.type, left, right)
             return _call("pow", [self._fit(left, lt, e.type), self._fit(right, rt, e.type)])
-        if op in (BinaryOp.EQ, BinaryOp.NE) and (
+        if op in _EQUALITY_OPS and (
             isinstance(lt, (Vector, Matrix)) or isinstance(rt, (Vector, Matrix))
         ):
             return self.vector_equality(op, left, right, lt, rt)
