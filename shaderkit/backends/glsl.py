@@ -422,10 +422,10 @@ def _float_literal(v: float) -> str:
 
 def _literal(lit: ir.Literal, spell_float: Callable[[float], str]) -> tuple[str, int]:
     k = kind_of(lit.type)
-    if k is Kind.BOOL:
-        return ("true" if lit.value else "false"), PRIMARY
-    if k is Kind.FLOAT:
+    if k is _FLOAT:  # (the commonest, tested first and against a module name: see _CALL_OPS)
         s = spell_float(float(lit.value))
+    elif k is Kind.BOOL:
+        return ("true" if lit.value else "false"), PRIMARY
     elif k is Kind.UINT:
         return f"{int(lit.value) & 0xFFFFFFFF}u", PRIMARY
     elif k is Kind.INT:
@@ -441,10 +441,12 @@ def _literal(lit: ir.Literal, spell_float: Callable[[float], str]) -> tuple[str,
 # ---------------------------------------------------------------------------------------------
 # Function bodies
 
-# Operators `binary` tests every node against, as module names: 3.11 does not specialise a load
-# from a class, so each `ir.BinaryOp.POW` in a per-node test is a generic lookup (~5x a global's).
+# What `binary` and `_literal` test every node against, as module names: 3.11 does not specialise
+# a load from a class, so each `ir.BinaryOp.POW` in a per-node test is a generic lookup (~5x a
+# global's).
 _CALL_OPS = (ir.BinaryOp.FLOOR_DIV, ir.BinaryOp.FLOOR_MOD, ir.BinaryOp.POW)
 _MUL = ir.BinaryOp.MUL
+_FLOAT = Kind.FLOAT
 
 
 class _BodyWriter:

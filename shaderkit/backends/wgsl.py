@@ -95,6 +95,7 @@ _ANGLE_OPS = frozenset({"<", "<=", ">", ">="})
 # a class, so each `BinaryOp.POW` in a per-node test is a generic lookup (~5x a global's cost).
 _CALL_OPS = (BinaryOp.FLOOR_DIV, BinaryOp.FLOOR_MOD, BinaryOp.POW)
 _EQUALITY_OPS = (BinaryOp.EQ, BinaryOp.NE)
+_FLOAT = Kind.FLOAT  # (the kind of most literals)
 
 
 @cache
@@ -1047,7 +1048,7 @@ class _FnWriter:
     def literal(self, e: Literal) -> _E:
         assert isinstance(e.type, Scalar), "literals are scalars"
         kind = e.type.kind
-        text = self.m.float_text(float(e.value)) if kind is Kind.FLOAT else _scalar_literal(e.value, kind)
+        text = self.m.float_text(float(e.value)) if kind is _FLOAT else _scalar_literal(e.value, kind)
         return _E(text, P_UNARY if text.startswith("-") else P_PRIMARY)
 
     def local_ref(self, e: Local | StageInput) -> _E:
