@@ -10,6 +10,7 @@ import pytest
 
 import shaderkit
 from shaderkit.backends.common import FloatTexts, facts_of
+from shaderkit.backends.glsl import _assign, _fresh, _Taken
 from shaderkit.ir import nodes as ir
 from shaderkit.ir.types import INT, Kind, StructType, Type, Vector, kind_of
 from shaderkit.ir.walk import body_expressions, body_facts, expressions, lvalue_root, statement_expressions, statements
@@ -111,3 +112,19 @@ def test_float_texts_spell_each_bit_pattern_once():
     texts = FloatTexts(lambda v: calls.append(v) or repr(v))
     assert [texts(v) for v in (0.0, 1.0, -0.0, 0.0, 1.0, -0.0)] == ["0.0", "1.0", "-0.0", "0.0", "1.0", "-0.0"]
     assert [repr(v) for v in calls] == ["0.0", "1.0", "-0.0"]  # -0.0 == 0.0, yet spelled apart
+
+
+def test_glsl_taken_names_layer_over_the_reserved_words():
+    """`_Taken` answers as the union of the reserved words and the claimed names used to, and
+    renames as it did: a reserved or taken name gets a suffix, the reserved set is not grown."""
+    reserved = frozenset({"texture", "x_1"})
+    taken = _Taken(reserved, ["x"])
+    assert "texture" in taken and "x" in taken and "y" not in taken
+    assert _assign(["texture", "x", "y", "y_"], reserved, taken) == {
+        "texture": "texture_",
+        "x": "x_2",  # x_1 is reserved
+        "y": "y",
+        "y_": "y_",
+    }
+    assert _fresh("y", taken) == "y_1"
+    assert reserved == {"texture", "x_1"} and taken.names == {"x", "texture_", "x_2", "y", "y_", "y_1"}
