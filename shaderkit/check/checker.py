@@ -12,6 +12,7 @@ import re
 
 from shaderkit.check import fold as F
 from shaderkit.check.builtins import BUILTIN_CONSTANTS, BUILTINS
+from shaderkit.check.functions import ConstContext, Spec, check_entry, check_unreached_helpers
 from shaderkit.check.symbols import (
     SPECIAL_NAMES,
     STAGE_BUILTINS,
@@ -193,8 +194,6 @@ class Checker:
 
     def const_expr(self, mod: ModuleInfo, e: ast.Expr, want: Type | None = None, what: str = "value") -> ir.Expr | None:
         """Check `e` as a compile-time constant (module constants, defaults, options)."""
-        from shaderkit.check.functions import ConstContext
-
         ctx = ConstContext(self, mod)
         value = ctx.expr(e)
         if value is None:
@@ -526,8 +525,6 @@ class Checker:
 
     # ---- program ----
     def build(self) -> ir.Program:
-        from shaderkit.check.functions import check_entry, check_unreached_helpers
-
         root = self.root
         for name in [*root.decls, *root.imports]:  # resolve everything so every error is reported
             self.lookup(root, name)
@@ -550,8 +547,6 @@ class Checker:
         return self._assemble(entries)
 
     def _assemble(self, entries: list[ir.EntryPoint]) -> ir.Program:
-        from shaderkit.check.functions import Spec
-
         specs: list[Spec] = [s for s in self.spec_order if s.reached]  # type: ignore[attr-defined]
         used_blocks: list[str] = []
         used_textures: list[str] = []
