@@ -8,9 +8,10 @@ checked once per *specialisation*: the textures and uniform blocks bound to its 
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 from shaderkit.check import fold as F
 from shaderkit.check.builtins import BUILTINS, TEXTURE_DEFAULTS, ResolveError, resolve
@@ -771,6 +772,11 @@ class _Ref(NamedTuple):
     stmt: ast.Stmt
 
 
+# a _Ref from its (path, index, write, stmt) tuple without the NamedTuple's Python-level __new__
+# (two per statement)
+_new_ref: Callable[[tuple], _Ref] = functools.partial(tuple.__new__, _Ref)
+
+
 class _Scan:
     """Finds, for each local name, where Python's function scoping wants it declared."""
 
@@ -786,7 +792,7 @@ class _Scan:
     def _reads(self, e: ast.Expr | None, ref: _Ref) -> None:
         """Note `ref` for every name `e` reads, in source order (an explicit stack: this visits
         every name and operator of every function)."""
-        refs, children = self.refs, _AST_CHILDREN
+        refs, children = self.refs, _AST_CHILDREN_LAST_FIRST
         stack = [e]
         while stack:
             x = stack.pop()
@@ -795,7 +801,7 @@ class _Scan:
                 continue
             kids = children.get(x.__class__)
             if kids is not None:  # (None, and leaves such as numbers, have none)
-                stack.extend(reversed(kids(x)))
+                stack += kids(x)
 
     def _writes(self, t: ast.Expr, ref: _Ref, read: _Ref) -> None:
         if t.__class__ is ast.Name:
@@ -809,15 +815,15 @@ class _Scan:
             self._reads(t, read)
 
     def stmt(self, s: ast.Stmt, path: tuple, i: int) -> None:
-        read = _Ref(path, i, False, s)  # shared by every name the statement reads
+        read = _new_ref((path, i, False, s))  # shared by every name the statement reads
         if isinstance(s, ast.Assign):
             self._reads(s.value, read)
-            write = _Ref(path, i, True, s)
+            write = _new_ref((path, i, True, s))
             for t in s.targets:
                 self._writes(t, write, read)
         elif isinstance(s, ast.AnnAssign):
             self._reads(s.value, read)
-            self._writes(s.target, _Ref(path, i, True, s), read)
+            self._writes(s.target, _new_ref((path, i, True, s)), read)
         elif isinstance(s, ast.AugAssign):
             self._reads(s.value, read)
             self._reads(s.target, read)
@@ -837,17 +843,20 @@ class _Scan:
             self.block(s.body, (*path, (i, "body")))
 
 
-_AST_CHILDREN = {  # by the node's class: this runs for every name and operator of every function
+# A node's children last to first, by the node's class (this runs for every name and operator of
+# every function): pushed on `_reads`'s stack as they are, they pop in source order.
+_AST_CHILDREN_LAST_FIRST: dict[type, Callable[[Any], list[ast.Expr]]] = {
     ast.Attribute: lambda e: [e.value],
-    ast.Subscript: lambda e: [e.value, e.index],
-    ast.Call: lambda e: [*e.args, *[k.value for k in e.keywords]],  # the callee is a global name
-    ast.BinOp: lambda e: [e.left, e.right],
+    ast.Subscript: lambda e: [e.index, e.value],
+    # (the callee is a global name; keywords come after the arguments in source order)
+    ast.Call: lambda e: [*[k.value for k in reversed(e.keywords)], *reversed(e.args)] if e.keywords else e.args[::-1],
+    ast.BinOp: lambda e: [e.right, e.left],
     ast.UnaryOp: lambda e: [e.operand],
-    ast.BoolOp: lambda e: list(e.values),
-    ast.Compare: lambda e: [e.left, *e.comparators],
-    ast.IfExp: lambda e: [e.test, e.body, e.orelse],
-    ast.Tuple: lambda e: list(e.elts),
-    ast.List: lambda e: list(e.elts),
+    ast.BoolOp: lambda e: e.values[::-1],
+    ast.Compare: lambda e: [*reversed(e.comparators), e.left],
+    ast.IfExp: lambda e: [e.orelse, e.body, e.test],
+    ast.Tuple: lambda e: e.elts[::-1],
+    ast.List: lambda e: e.elts[::-1],
 }
 
 
