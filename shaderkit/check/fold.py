@@ -225,8 +225,11 @@ _COMPARE = {
 
 
 def fold_binary(e: ir.Binary) -> ir.Expr:
-    a, b = value_of(e.left), value_of(e.right)
-    if a is None or b is None:
+    a = value_of(e.left)
+    if a is None:  # (the usual case: the right operand's value isn't needed)
+        return e
+    b = value_of(e.right)
+    if b is None:
         return e
     op = e.op
     O = ir.BinaryOp
@@ -304,8 +307,11 @@ def fold_swizzle(e: ir.Swizzle) -> ir.Expr:
 
 
 def fold_index(e: ir.Index) -> ir.Expr:
-    a, i = value_of(e.base), value_of(e.index)
-    if a is None or i is None:
+    a = value_of(e.base)
+    if a is None:
+        return e
+    i = value_of(e.index)
+    if i is None:
         return e
     return to_ir(a[int(i)], e.type, e.span)
 
