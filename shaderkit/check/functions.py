@@ -181,6 +181,8 @@ class ExprContext:
 
     def _unify_literals(self, a: ir.Expr, b: ir.Expr) -> tuple[ir.Expr, ir.Expr]:
         """An int literal next to a float/uint operand takes that operand's kind."""
+        if a.__class__ is not ir.Literal and b.__class__ is not ir.Literal:
+            return a, b  # (the usual case, for every operator: two calls less)
         if _is_int_literal(a):  # (then a's kind is int: b can't adapt to it)
             kb = _kind(b.type)
             if kb in (Kind.FLOAT, Kind.UINT):
