@@ -530,8 +530,8 @@ class ExprContext:
             self.bail("E002", "method calls are not supported", e.func.attr_span, hint)
         if not isinstance(e.func, ast.Name):
             self.bail("E051", "only named functions can be called", e.func.span)
-        sym = self.callee(e.func)
         name = e.func.id  # type: ignore[union-attr]
+        sym = self.c.lookup(self.mod, name)
         if isinstance(sym, TypeSym):
             return self.construct(sym.type, e, name)
         if isinstance(sym, BuiltinFuncSym):
@@ -547,9 +547,6 @@ class ExprContext:
             raise _Bail
         self.bail("E051", f"`{name}` is not a function", e.func.span)
         raise AssertionError
-
-    def callee(self, f: ast.Name):
-        return self.c.lookup(self.mod, f.id)
 
     def args_of(self, e: ast.Call, allow_kw: bool = False) -> list[ir.Expr]:
         if e.keywords and not allow_kw:
