@@ -5,6 +5,8 @@
 - `_resolve_numeric` reads the arguments in one pass: every rule keeps its message and order.
 - `f32` tests the float32 range once before packing: the same results as rounding through
   `struct` with NaN, infinities and the overflow threshold handled first.
+- `_Scan._reads` keeps each node's children last-first and pushes them as they are: the names
+  must come out in the order of a plain walk over the fields.
 """
 
 from __future__ import annotations
@@ -201,3 +203,37 @@ def test_builtin_resolution_types(expr: str, type_name: str) -> None:
     g = compile_source(_helper(expr), "t.py").function("g")
     [x] = [s for s in g.body if isinstance(s, ir.Declare) and s.name == "x"]
     assert str(x.type) == type_name
+
+
+
+def _names_in_field_order(e) -> list[str]:
+    """Every name `e` reads, by a plain recursion over each node's children in field order."""
+    from shaderkit.frontend import ast
+
+    if isinstance(e, ast.Name):
+        return [e.id]
+    if isinstance(e, ast.Call):  # the callee is a global name
+        return [n for a in [*e.args, *[k.value for k in e.keywords]] for n in _names_in_field_order(a)]
+    fields = {ast.Attribute: ("value",), ast.Subscript: ("value", "index"), ast.BinOp: ("left", "right"),
+              ast.UnaryOp: ("operand",), ast.BoolOp: ("values",), ast.Compare: ("left", "comparators"),
+              ast.IfExp: ("test", "body", "orelse"), ast.Tuple: ("elts",), ast.List: ("elts",)}.get(type(e), ())
+    out: list[str] = []
+    for name in fields:
+        v = getattr(e, name)
+        for x in v if isinstance(v, list) else [v]:
+            out += _names_in_field_order(x)
+    return out
+
+
+def test_the_name_scan_notes_reads_in_order() -> None:
+    """`_Scan._reads` pushes each node's children last-first: they must pop first-first."""
+    from shaderkit.check.functions import _Scan
+    from shaderkit.frontend.parser import parse_module
+
+    src = ("def f(a: float) -> float:\n"
+           "    return g(a, b[c].x, -d, e and f2 or g2, h < i <= j, k if l else m, n @ o, w=p, z=q + r)\n")
+    ret = parse_module(src, "t.py").body[0].body[0]
+    scan = _Scan()
+    scan.block([ret], ())
+    assert list(scan.refs) == _names_in_field_order(ret.value) == [  # (dicts keep first insertion order)
+        "a", "b", "c", "d", "e", "f2", "g2", "h", "i", "j", "l", "k", "m", "n", "o", "p", "q", "r"]
