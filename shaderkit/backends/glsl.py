@@ -171,7 +171,25 @@ def glsl_name(name: str, *, member: bool = False) -> str:
     return glsl_identifier(name, d.field_reserved if member else d.module_reserved)
 
 
-def _fresh(base: str, taken: set[str]) -> str:
+class _Taken:
+    """The names in use in one scope: the names claimed on top of a dialect's reserved words,
+    which stay one shared frozenset (~450 words): copying them into each scope's set was
+    ~9,000 set inserts a compile, 1M of the emitters' 17M instructions."""
+
+    __slots__ = ("reserved", "names")
+
+    def __init__(self, reserved: frozenset[str], names: Iterable[str] = ()) -> None:
+        self.reserved = reserved
+        self.names = set(names)
+
+    def __contains__(self, name: str) -> bool:
+        return name in self.names or name in self.reserved
+
+    def add(self, name: str) -> None:
+        self.names.add(name)
+
+
+def _fresh(base: str, taken: _Taken) -> str:
     cand, i = base, 1
     while cand in taken:
         cand = f"{base}{i}" if base.endswith("_") else f"{base}_{i}"
@@ -181,7 +199,7 @@ def _fresh(base: str, taken: set[str]) -> str:
 
 
 def _assign_keyed(
-    wanted: Iterable[tuple[str, str]], reserved: Collection[str], taken: set[str]
+    wanted: Iterable[tuple[str, str]], reserved: Collection[str], taken: _Taken
 ) -> dict[str, str]:
     """Deterministic, distinct GLSL names for `(key, user name)` pairs, none in `taken` (which
     grows). Names already legal and free are placed first, so a renamed one never steals a
@@ -200,9 +218,10 @@ def _assign_keyed(
     return {key: out[key] for key in order}
 
 
-def _assign(names: Iterable[str], reserved: Collection[str], taken: set[str]) -> dict[str, str]:
+def _assign(names: Iterable[str], reserved: Collection[str], taken: _Taken) -> dict[str, str]:
     """`_assign_keyed` where each name is its own key (IR names unique in their scope)."""
-    return _assign_keyed(((n, n) for n in names), reserved, taken)
+    names = list(names)
+    return _assign_keyed(zip(names, names, strict=True), reserved, taken)  # (C, not a generator)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -331,11 +350,9 @@ def _name_globals(
     d: Dialect, program: ir.Program, entry: ir.EntryPoint, reach: _Reach, wrapper: dict[str, str]
 ) -> _Globals:
     module_reserved = d.module_reserved
-    taken = set(module_reserved)
     helpers = dict(d.helpers)
-    taken |= set(helpers.values())
     io_fixed = dict(wrapper)  # generated interface names (out_color, out_data, OutData)
-    taken |= set(io_fixed.values())
+    taken = _Taken(module_reserved, [*helpers.values(), *io_fixed.values()])
 
     # The stage interface names follow the user's fields and resources (engines bind by them).
     io_user: list[tuple[str, str]] = []
@@ -365,7 +382,7 @@ def _name_globals(
     field_reserved = d.field_reserved
     field_maps: dict[str, dict[str, str]] = {}
     for s in [*reach.structs, *(b.type for b in blocks)]:
-        field_maps[s.name] = _assign([f.name for f in s.fields], field_reserved, set(field_reserved))
+        field_maps[s.name] = _assign([f.name for f in s.fields], field_reserved, _Taken(field_reserved))
     return _Globals(
         structs=structs,
         fields=field_maps,
@@ -405,10 +422,10 @@ def _float_literal(v: float) -> str:
 
 def _literal(lit: ir.Literal, spell_float: Callable[[float], str]) -> tuple[str, int]:
     k = kind_of(lit.type)
-    if k is Kind.BOOL:
-        return ("true" if lit.value else "false"), PRIMARY
-    if k is Kind.FLOAT:
+    if k is _FLOAT:  # (the commonest, tested first and against a module name: see _CALL_OPS)
         s = spell_float(float(lit.value))
+    elif k is Kind.BOOL:
+        return ("true" if lit.value else "false"), PRIMARY
     elif k is Kind.UINT:
         return f"{int(lit.value) & 0xFFFFFFFF}u", PRIMARY
     elif k is Kind.INT:
@@ -424,12 +441,19 @@ def _literal(lit: ir.Literal, spell_float: Callable[[float], str]) -> tuple[str,
 # ---------------------------------------------------------------------------------------------
 # Function bodies
 
+# What `binary` and `_literal` test every node against, as module names: 3.11 does not specialise
+# a load from a class, so each `ir.BinaryOp.POW` in a per-node test is a generic lookup (~5x a
+# global's).
+_CALL_OPS = (ir.BinaryOp.FLOOR_DIV, ir.BinaryOp.FLOOR_MOD, ir.BinaryOp.POW)
+_MUL = ir.BinaryOp.MUL
+_FLOAT = Kind.FLOAT
+
 
 class _BodyWriter:
     """Writes one function's statements and expressions with a fixed local-name map."""
 
     def __init__(
-        self, d: Dialect, g: _Globals, locals_: dict[str, str], w: Writer, taken: set[str], floats: FloatTexts
+        self, d: Dialect, g: _Globals, locals_: dict[str, str], w: Writer, taken: _Taken, floats: FloatTexts
     ):
         self.d = d
         self.g = g
@@ -551,11 +575,13 @@ class _BodyWriter:
         x = self.operand(e.operand, UNARY)
         if e.op is ir.UnaryOp.NEG and x.startswith("-"):
             x = f"({x})"  # `--x` would be a decrement
-        return f"{self.d.unary[e.op.name]}{x}", UNARY
+        return f"{self.d.unary[e.op._name_]}{x}", UNARY
 
     def binary(self, e: ir.Binary) -> tuple[str, int]:
         op = e.op
-        if op is ir.BinaryOp.FLOOR_DIV or op is ir.BinaryOp.FLOOR_MOD:
+        if op in _CALL_OPS:  # (rare: one test for the floor operators and pow)
+            if op is ir.BinaryOp.POW:
+                return self.call("pow", [self.text(e.left), self.text(e.right)]), PRIMARY
             kind = kind_of(e.left.type)
             if kind is Kind.FLOAT:
                 if op is ir.BinaryOp.FLOOR_DIV:
@@ -565,15 +591,15 @@ class _BodyWriter:
             if kind is Kind.INT:
                 name = self.g.helpers["floor_div" if op is ir.BinaryOp.FLOOR_DIV else "floor_mod"]
                 return self.call(name, [self.splat(e.left, e.type), self.splat(e.right, e.type)]), PRIMARY
-        if op is ir.BinaryOp.POW:
-            return self.call("pow", [self.text(e.left), self.text(e.right)]), PRIMARY
-        if op is ir.BinaryOp.MUL and _is_matrix(e.left.type) and _is_matrix(e.right.type):
+        if op is _MUL and _is_matrix(e.left.type) and _is_matrix(e.right.type):
             # `*` on two GLSL matrices is the matrix product; the IR's MUL is component-wise.
             return self.call("matrixCompMult", [self.text(e.left), self.text(e.right)]), PRIMARY
         if isinstance(e.type, Vector) and op in ir.COMPARISONS:  # (hashing an Enum is a Python call)
-            fn = self.d.vector_compare[op.name]
+            fn = self.d.vector_compare[op._name_]
             return self.call(fn, [self.text(e.left), self.text(e.right)]), PRIMARY
-        spelled, prec = self.d.binary[op.name]  # uint `//` and `%` are the plain operators
+        # `_name_`, not `.name`: the member's plain attribute, where `.name` is a Python-level
+        # property (two calls per operator); uint `//` and `%` are the plain operators
+        spelled, prec = self.d.binary[op._name_]
         left = self.operand(e.left, prec)
         right = self.operand(e.right, prec + 1)  # left-associative
         return f"{left} {spelled} {right}", prec
@@ -600,7 +626,7 @@ class _BodyWriter:
             return None
         if v.type != s.target.type or _key(v.left) != _key(s.target):  # (the structural key last)
             return None
-        spelled = self.d.binary[v.op.name][0]
+        spelled = self.d.binary[v.op._name_][0]
         return f"{self.text(s.target)} {spelled}= {self.text(v.right)};"
 
     # -- statements
@@ -881,8 +907,7 @@ class _GlslWriter:
         # function (the writer itself calls some the user never wrote: `clamp` for `saturate`).
         reserved = self.d.module_reserved
         names = _local_names([n for n, _ in fn.params], facts_of(self.p, fn.body))
-        taken = self.g.visible()  # (a new set: one copy of the reserved words, not two)
-        taken |= reserved
+        taken = _Taken(reserved, self.g.visible())
         locals_ = _assign(names, reserved, taken)
         floats = per_program(self.p, ("float literals",), lambda: FloatTexts(_float_literal))
         body = _BodyWriter(self.d, self.g, locals_, self.w, taken, floats)
@@ -894,8 +919,7 @@ class _GlslWriter:
 
     def main(self) -> None:
         stage, e, w, g = self.e.stage, self.e, self.w, self.g
-        taken = g.all()  # (a new set)
-        taken |= self.d.module_reserved
+        taken = _Taken(self.d.module_reserved, g.all())
         entry_fn = g.functions[e.name]
         arg = self.stage_input()
         call = f"{entry_fn}({arg})" if arg is not None else f"{entry_fn}()"

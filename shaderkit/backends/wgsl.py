@@ -91,6 +91,11 @@ P_PRIMARY, P_UNARY, P_MUL, P_ADD, P_SHIFT, P_REL, P_BIT, P_LOGIC = range(8)
 # A comparison with `<`/`>` inside an argument list can be read as a template list
 # (`vec2<bool>(a < b, c > d)` parses as `a<b, c>`), so those are parenthesised there.
 _ANGLE_OPS = frozenset({"<", "<=", ">", ">="})
+# Operators `binary` writes its own way, as module tuples: 3.11 does not specialise a load from
+# a class, so each `BinaryOp.POW` in a per-node test is a generic lookup (~5x a global's cost).
+_CALL_OPS = (BinaryOp.FLOOR_DIV, BinaryOp.FLOOR_MOD, BinaryOp.POW)
+_EQUALITY_OPS = (BinaryOp.EQ, BinaryOp.NE)
+_FLOAT = Kind.FLOAT  # (the kind of most literals)
 
 
 @cache
@@ -131,7 +136,7 @@ def wgsl_name_is_free(name: str) -> bool:
 
 
 def _scalar_name(kind: Kind) -> str:
-    return _table()["types"][kind.value]
+    return _table()["types"][kind._value_]  # (`_value_`: `.value` is a Python-level property)
 
 
 def wgsl_type(t: Type, *, uniform: bool = False) -> str:
@@ -1043,7 +1048,7 @@ class _FnWriter:
     def literal(self, e: Literal) -> _E:
         assert isinstance(e.type, Scalar), "literals are scalars"
         kind = e.type.kind
-        text = self.m.float_text(float(e.value)) if kind is Kind.FLOAT else _scalar_literal(e.value, kind)
+        text = self.m.float_text(float(e.value)) if kind is _FLOAT else _scalar_literal(e.value, kind)
         return _E(text, P_UNARY if text.startswith("-") else P_PRIMARY)
 
     def local_ref(self, e: Local | StageInput) -> _E:
@@ -1119,7 +1124,7 @@ class _FnWriter:
                 return _E(f"{_wrap(operand, P_MUL)} * {_float_text(-1.0)}", P_MUL, "*")
             if isinstance(t, (Scalar, Vector)) and t.kind is Kind.UINT:  # nor unsigned negation
                 return _E(f"{m.zero(t)} - {_wrap(operand, P_MUL)}", P_ADD, "-")
-        spelled = self.m.table["unary"][e.op.value]
+        spelled = self.m.table["unary"][e.op._value_]
         inner = _wrap(operand, P_UNARY)
         if inner.startswith(spelled) and spelled == "-":
             inner = f"({inner})"  # `--x` would read as a decrement
@@ -1129,13 +1134,13 @@ class _FnWriter:
         op = e.op
         lt, rt = e.left.type, e.right.type
         left, right = self.expr(e.left), self.expr(e.right)
-        if op is BinaryOp.FLOOR_DIV:
-            return self.floor_div(e, left, right)
-        if op is BinaryOp.FLOOR_MOD:
-            return self.floor_mod(e.type, e.left.type, e.right.type, left, right)
-        if op is BinaryOp.POW:
+        if op in _CALL_OPS:  # (rare: one test for the three)
+            if op is BinaryOp.FLOOR_DIV:
+                return self.floor_div(e, left, right)
+            if op is BinaryOp.FLOOR_MOD:
+                return self.floor_mod(e.type, e.left.type, e.right.type, left, right)
             return _call("pow", [self._fit(left, lt, e.type), self._fit(right, rt, e.type)])
-        if op in (BinaryOp.EQ, BinaryOp.NE) and (
+        if op in _EQUALITY_OPS and (
             isinstance(lt, (Vector, Matrix)) or isinstance(rt, (Vector, Matrix))
         ):
             return self.vector_equality(op, left, right, lt, rt)
@@ -1143,7 +1148,7 @@ class _FnWriter:
             special = self.matrix_arith(op, left, right, lt, rt, e.type)
             if special is not None:
                 return special
-        spelled, cls, equal_shapes = _binary_spellings()[op.value]
+        spelled, cls, equal_shapes = _binary_spellings()[op._value_]  # (`.value`: a Python property)
         if equal_shapes:  # splat a scalar next to a vector
             shape = lt if isinstance(lt, Vector) else rt
             left, right = self._fit(left, lt, shape), self._fit(right, rt, shape)
