@@ -60,9 +60,17 @@ def _outcome(tokens) -> tuple[list[tuple], str | None]:
     return seen, None
 
 
+def _as_stream(tokens: list):
+    """The parser's token list as a stream that raises where the lexer stopped, as lark's does."""
+    for t in tokens:
+        if isinstance(t, parser._LexerError):
+            raise t.error
+        yield t
+
+
 def assert_same_tokens(src: str) -> None:
     lexer, _ = parser._fast()
-    ours, our_error = _outcome(parser._tokens(lexer, src))
+    ours, our_error = _outcome(_as_stream(parser._lexed(lexer, src)))
     theirs, their_error = _outcome(parser._parser().lex(src))
     if their_error is None:
         last = theirs[-1] if theirs and theirs[-1][1] else None  # lark: `if token` (a dedent's text is "")

@@ -305,17 +305,6 @@ def _fast() -> tuple[Lexer, _Table] | None:
         return None
 
 
-def _tokens(lexer: Lexer, src: str) -> Iterator[Token]:
-    tokens = lexer.tokens(src)
-    if _has_soft_keywords(src):
-        tokens = _soft_keywords(tokens)
-    return tokens
-
-
-def _has_soft_keywords(src: str) -> bool:
-    return "match" in src or "case" in src  # (the soft keywords' pass costs a step per token)
-
-
 class _LexerError:
     """Where the lexer stopped: the parser raises `error` when it reaches this place, after the
     tokens before it, as it would have pulling tokens from the lexer one by one."""
@@ -333,17 +322,23 @@ def _parse(src: str):
     lexer, table = fast
     # All tokens first, then the parse: 1 ms faster for 150 lines than the parser pulling each
     # token from the lexer's generator (measured; two deep loops interleaved run slower)
-    if _has_soft_keywords(src):  # the pass reads a line ahead: a lexer error in it comes first
+    return table.parse(_lexed(lexer, src))
+
+
+def _lexed(lexer: Lexer, src: str) -> list:
+    """What the parser reads: every token through `$END`, or the tokens before the lexer's first
+    error and then a `_LexerError` for it."""
+    if "match" in src or "case" in src:  # (the soft keywords' pass costs a step per token)
         tokens: list = []
-        try:
+        try:  # the pass reads a line ahead: a lexer error there comes before the tokens it holds
             tokens.extend(_soft_keywords(lexer.tokens(src)))
         except (UnexpectedCharacters, DedentError, TooDeep) as e:
             tokens.append(_LexerError(e))
-    else:
-        tokens, error = lexer.lex(src)
-        if error is not None:
-            tokens.append(_LexerError(error))
-    return table.parse(tokens)
+        return tokens
+    tokens, error = lexer.lex(src)
+    if error is not None:
+        tokens.append(_LexerError(error))
+    return tokens
 
 
 def _string_value(literal: str) -> str:
