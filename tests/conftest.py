@@ -31,3 +31,8 @@ def require_tool():
         return path  # type: ignore[return-value]
 
     return need
+
+
+def pytest_addoption(parser: pytest.Parser) -> None:
+    # tests/test_snapshots.py: rewrite tests/out from tests/in (as SHADERKIT_UPDATE_GOLDEN=1 does)
+    parser.addoption("--update-golden", action="store_true", help="rewrite the golden files in tests/out")

@@ -1,0 +1,44 @@
+#version 450
+
+struct Mesh {
+    vec3 pos;
+    vec2 uv;
+    int id;
+};
+
+struct V2F {
+    vec4 position;
+    vec2 uv;
+    int id;
+    vec3 normal;
+};
+
+layout(std140, set = 0, binding = 0) uniform Params {
+    float time;
+    mat2 rot;
+    mat3 basis;
+    bool enabled;
+    int count;
+    vec3 tint;
+} params;
+
+layout(location = 0) in vec3 pos;
+layout(location = 1) in vec2 uv;
+layout(location = 2) in int id;
+layout(location = 0) out vec2 v_uv;
+layout(location = 1) flat out int v_id;
+layout(location = 2) out vec3 v_normal;
+
+V2F mesh(Mesh m) {
+    vec2 xy = params.rot * m.pos.xy;
+    return V2F(vec4(xy, m.pos.z, 1.0), m.uv, m.id, params.basis * vec3(0.0, 0.0, 1.0));
+}
+
+void main() {
+    V2F result = mesh(Mesh(pos, uv, id));
+    gl_Position = result.position;
+    v_uv = result.uv;
+    v_id = result.id;
+    v_normal = result.normal;
+    gl_Position = vec4(gl_Position.x, -gl_Position.y, (gl_Position.z + gl_Position.w) * 0.5, gl_Position.w);
+}
