@@ -1,5 +1,7 @@
 """The GLSL backend: golden text for hand-built IR, and every output through real glslang.
 
+The golden files of compiled effects are tests/test_snapshots.py's (tests/in -> tests/out).
+
 The IR programs are built by hand (no front end needed) and together hold every node kind,
 every built-in of docs/conventions.md, each stage and profile, uniforms (mat2/mat3/bool
 included), textures, structs, loops with break/continue, early return and discard.
@@ -7,7 +9,6 @@ included), textures, structs, loops with break/continue, early return and discar
 
 from __future__ import annotations
 
-import os
 import re
 from pathlib import Path
 
@@ -45,8 +46,6 @@ def glslang(require_tool) -> None:
     require_tool("spirv-val")
 
 
-GOLDEN_DIR = Path(__file__).parent / "golden" / "glsl"
-UPDATE_GOLDEN = os.environ.get("SHADERKIT_UPDATE_GOLDEN") == "1"
 
 # ---------------------------------------------------------------------------------------------
 # IR builders (terse on purpose: the programs below are long)
@@ -164,47 +163,9 @@ def program(structs, uniforms, textures, functions, entries, sources=None) -> ir
 # ---------------------------------------------------------------------------------------------
 # Program 1: the CRT effect of LANGUAGE.md, as the checker would hand it over (CURVED=True)
 
-CRT_SOURCE = '''"""CRT monitor: barrel warp, scanlines, chroma shift and vignette."""
-from shaderkit.lang import *
-
-LINES = 240.0
-CURVED = option(True)
-
-class Params(Uniforms):
-    resolution: vec2 = vec2(320.0, 240.0)
-    scan_strength: float = 0.35
-    chroma: float = 0.003
-    time: float = 0.0
-
-screen = Texture2D(filter="linear", wrap="clamp")
-
-class Quad(Attributes):
-    pos: vec2
-
-class V2F(Varyings):
-    position: vec4 = builtin.position
-    uv: vec2
-
-def warp(uv: vec2, k: vec2) -> vec2:
-    p = uv * 2.0 - 1.0
-    p = p * vec2(1.0 + p.y * p.y * k.x, 1.0 + p.x * p.x * k.y)
-    return p * 0.5 + 0.5
-
-@vertex
-def fullscreen(a: Quad) -> V2F:
-    return V2F(position=vec4(a.pos, 0.0, 1.0), uv=a.pos * 0.5 + 0.5)
-
-@fragment
-def crt(p: Params, v: V2F) -> vec4:
-    uv = warp(v.uv, vec2(0.031, 0.041)) if CURVED else v.uv
-    if uv.x < 0.0 or uv.x > 1.0 or uv.y < 0.0 or uv.y > 1.0:
-        return vec4(0.0, 0.0, 0.0, 1.0)
-    r = sample_lod(screen, uv + vec2(p.chroma, 0.0), 0.0).r
-    g = sample_lod(screen, uv, 0.0).g
-    b = sample_lod(screen, uv - vec2(p.chroma, 0.0), 0.0).b
-    scan = 1.0 - p.scan_strength * (0.5 - 0.5 * cos(uv.y * LINES * TAU))
-    return vec4(vec3(r, g, b) * scan, 1.0)
-'''
+# LANGUAGE.md's CRT example (tests/in/crt.py, a golden input too): the hand-built program below
+# carries its line numbers.
+CRT_SOURCE = (Path(__file__).parent / "in" / "crt.py").read_text(encoding="utf-8")
 
 
 def crt_program() -> ir.Program:
@@ -220,17 +181,17 @@ def crt_program() -> ir.Program:
             ("chroma", FLOAT, 0.003),
             ("time", FLOAT, 0.0),
         ],
-        7,
+        10,
     )
-    screen = ir.Texture("screen", "linear", "clamp", 0, 1, 1, 2, sp(13, 1, 50))
+    screen = ir.Texture("screen", "linear", "clamp", 0, 1, 1, 2, sp(16, 1, 50))
 
     uv, k, p = L("uv", VEC2), L("k", VEC2), L("p", VEC2)
     warp = ir.Function(
         "warp",
-        [ir.Param("uv", VEC2, sp(22, 10)), ir.Param("k", VEC2, sp(22, 20))],
+        [ir.Param("uv", VEC2, sp(27, 10)), ir.Param("k", VEC2, sp(27, 20))],
         VEC2,
         [
-            decl("p", bn(Op.SUB, bn(Op.MUL, uv, f(2.0)), f(1.0)), 23),
+            decl("p", bn(Op.SUB, bn(Op.MUL, uv, f(2.0)), f(1.0)), 28),
             ir.Assign(
                 p,
                 bn(
@@ -242,11 +203,11 @@ def crt_program() -> ir.Program:
                         bn(Op.ADD, f(1.0), bn(Op.MUL, bn(Op.MUL, sw(p, "x"), sw(p, "x")), sw(k, "y"))),
                     ),
                 ),
-                sp(24),
+                sp(29),
             ),
-            ret(bn(Op.ADD, bn(Op.MUL, p, f(0.5)), f(0.5)), 25),
+            ret(bn(Op.ADD, bn(Op.MUL, p, f(0.5)), f(0.5)), 30),
         ],
-        sp(22, 1, 36),
+        sp(27, 1, 36),
         "warp",
     )
 
@@ -260,13 +221,13 @@ def crt_program() -> ir.Program:
         [
             ret(
                 cons(v2f, cons(VEC4, a_pos, f(0.0), f(1.0)), bn(Op.ADD, bn(Op.MUL, a_pos, f(0.5)), f(0.5))),
-                29,
+                34,
             )
         ],
         [],
         [],
         [],
-        span=sp(28, 1, 32),
+        span=sp(33, 1, 32),
     )
 
     v = ir.StageInput("v", v2f)
@@ -310,25 +271,25 @@ def crt_program() -> ir.Program:
         v,
         VEC4,
         [
-            decl("uv", ir.Call("warp", (fa(v, "uv"), cons(VEC2, f(0.031), f(0.041))), VEC2), 33),
-            ir.If(outside, [ret(cons(VEC4, f(0.0), f(0.0), f(0.0), f(1.0)), 35)], [], sp(34)),
-            decl("r", sw(lod(bn(Op.ADD, uvl, chroma)), "x"), 36),
-            decl("g", sw(lod(uvl), "y"), 37),
-            decl("b", sw(lod(bn(Op.SUB, uvl, chroma)), "z"), 38),
-            decl("scan", scan, 39),
+            decl("uv", ir.Call("warp", (fa(v, "uv"), cons(VEC2, f(0.031), f(0.041))), VEC2), 38),
+            ir.If(outside, [ret(cons(VEC4, f(0.0), f(0.0), f(0.0), f(1.0)), 40)], [], sp(39)),
+            decl("r", sw(lod(bn(Op.ADD, uvl, chroma)), "x"), 41),
+            decl("g", sw(lod(uvl), "y"), 42),
+            decl("b", sw(lod(bn(Op.SUB, uvl, chroma)), "z"), 43),
+            decl("scan", scan, 44),
             ret(
                 cons(
                     VEC4,
                     bn(Op.MUL, cons(VEC3, L("r", FLOAT), L("g", FLOAT), L("b", FLOAT)), L("scan", FLOAT)),
                     f(1.0),
                 ),
-                40,
+                45,
             ),
         ],
         ["Params"],
         ["screen"],
         ["warp"],
-        span=sp(32, 1, 36),
+        span=sp(37, 1, 36),
     )
     return program(
         [quad, v2f, params.type], [params], [screen], [warp], [fullscreen, crt], {FILE: CRT_SOURCE}
@@ -437,11 +398,11 @@ def test_crt_source_map_points_at_statements():
     assert len(em.source_map) == len(lines)
     for n, text in enumerate(lines, 1):
         if text.strip().startswith("float scan ="):
-            assert em.span_of_line(n) == sp(39)
+            assert em.span_of_line(n) == sp(44)
         if text.strip().startswith("return vec4(0.0"):
-            assert em.span_of_line(n) == sp(35)
+            assert em.span_of_line(n) == sp(40)
         if text.startswith("vec2 warp("):
-            assert em.span_of_line(n) == sp(22, 1, 36)
+            assert em.span_of_line(n) == sp(27, 1, 36)
         if text.startswith("void main"):
             assert em.span_of_line(n) is None
     # every line of a function body maps to user code
@@ -1201,7 +1162,7 @@ def _numbered(em: Emitted) -> str:
 def test_broken_output_maps_to_dsl_span(glslang, profile):
     prog = crt_program()
     em = emit_glsl(prog, "crt", profile)
-    # break the call on the `uv = warp(...)` line (DSL line 33)
+    # break the call on the `uv = warp(...)` line (DSL line 38)
     broken = Emitted(em.text.replace("= warp(v.uv", "= warp_undefined(v.uv"), em.source_map)
     assert broken.text != em.text
     diags = validate_glsl(broken, Stage.FRAGMENT, profile, entry_span=prog.entry("crt").span)
@@ -1209,159 +1170,27 @@ def test_broken_output_maps_to_dsl_span(glslang, profile):
     d = diags[0]
     assert d.code == "E900" and d.message.startswith("glslang: ")
     assert "warp_undefined" in d.message
-    assert d.span == sp(33)
+    assert d.span == sp(38)
     assert any("vec2 uv = warp_undefined(v.uv" in n for n in d.notes)
 
 
 # ---------------------------------------------------------------------------------------------
-# Through the front end, when it exists (the lead's `shaderkit.compiler`)
+# Through the front end. The golden text of compiled effects (tests/in/*.py, to every profile,
+# each through glslang) is tests/test_snapshots.py's; what is left here is behaviour.
 
 
-def _compiler():
-    try:
-        from shaderkit.compiler import compile_source  # type: ignore[import-not-found]
-    except ImportError:
-        return None
-    return compile_source
+def test_compiled_compute_refused_without_compute_stage():
+    """tests/in/kernel.py's compute entry: glsl450 only (its golden is tests/out/glsl450/)."""
+    from shaderkit.compiler import compile_source
 
-
-SURFACE_SOURCE = """from shaderkit.lang import *
-
-STEPS = option(4, choices=[2, 4])
-
-class Light(Struct):
-    dir: vec3
-    color: vec3
-
-class Params(Uniforms):
-    time: float = 0.0
-    rot: mat2 = mat2(1.0)
-    basis: mat3 = mat3(1.0)
-    enabled: bool = True
-    count: int = 3
-    tint: vec3 = vec3(1.0, 0.5, 0.25)
-
-albedo = Texture2D(filter="nearest", wrap="repeat")
-
-class Mesh(Attributes):
-    pos: vec3
-    uv: vec2
-    id: int
-
-class V2F(Varyings):
-    position: vec4 = builtin.position
-    uv: vec2
-    id: int
-    normal: vec3
-
-def lambert(l: Light, n: vec3) -> vec3:
-    return l.color * max(dot(n, l.dir), 0.0)
-
-def cells(i: int, n: int) -> int:
-    return i // n + i % n
-
-@vertex
-def mesh(p: Params, m: Mesh) -> V2F:
-    xy = p.rot @ m.pos.xy
-    return V2F(position=vec4(xy, m.pos.z, 1.0), uv=m.uv, id=m.id, normal=p.basis @ vec3(0.0, 0.0, 1.0))
-
-@fragment
-def shade(p: Params, v: V2F) -> vec4:
-    if v.uv.x < 0.0:
-        discard()
-    input = sample(albedo, v.uv)
-    acc = vec3(0.0)
-    j = 0
-    while j < STEPS:
-        j += 1
-        if j == 1:
-            continue
-        acc += input.rgb * float(cells(j - 3, 2))
-    k = 0
-    while k < p.count:
-        k += 1
-        if k > 10:
-            break
-    c = acc + lambert(Light(dir=normalize(vec3(1.0, 1.0, 0.0)), color=p.tint), v.normal)
-    c.xz = c.zx
-    if not p.enabled:
-        return vec4(c, 1.0)
-    f = fract(p.time) // 0.25 + v.position.x % 2.0
-    return vec4(c * f, 1.0) if v.id % 2 == 0 else vec4(saturate(c), round(f))
-"""
-
-KERNEL_SOURCE = """from shaderkit.lang import *
-
-class CS(Attributes):
-    gid: uvec3 = builtin.global_invocation_id
-    lidx: uint = builtin.local_invocation_index
-
-class K(Uniforms):
-    scale: float = 2.0
-    sample: int = 3
-
-src = Texture2D(filter="nearest", wrap="clamp")
-
-def texture(filter: vec2, common: int) -> vec2:
-    output = filter * float(common // 2)
-    return output
-
-@compute(workgroup_size=(8, 8, 1))
-def fill(p: K, c: CS) -> vec4:
-    smooth = texture(vec2(c.gid.xy) * p.scale, p.sample)
-    t = texel_fetch(src, ivec2(c.gid.xy), 0)
-    return vec4(smooth, float(c.lidx), t.a) + t * float(-2147483647 - 1)
-"""
-
-LOOPS_SOURCE = """from shaderkit.lang import *
-
-class P(Uniforms):
-    n: int = 5
-
-def total(n: int) -> float:
-    acc = 0.0
-    for i in range(n * 2):
-        if i == 3:
-            continue
-        if i > 10:
-            break
-        acc += float(i)
-    for j in range(10, 0, -2):
-        acc -= float(j)
-    for k in range(n):
-        n -= 1
-    return acc
-
-@fragment
-def loops(p: P) -> vec4:
-    return vec4(total(p.n))
-"""
-
-FRONTEND_EFFECTS = {
-    "crt": CRT_SOURCE,
-    "surface": SURFACE_SOURCE,
-    "kernel": KERNEL_SOURCE,
-    "loops": LOOPS_SOURCE,
-}
-
-
-@pytest.mark.parametrize("name", sorted(FRONTEND_EFFECTS))
-def test_frontend_effects_golden_and_valid(glslang, name):
-    compile_source = _compiler()
-    if compile_source is None:
-        pytest.skip("shaderkit.compiler.compile_source does not exist yet")
-    prog = compile_source(FRONTEND_EFFECTS[name], f"{name}.py")
-    assert prog.entry_points
-    for e in prog.entry_points:
-        for profile in PROFILES:
-            if e.stage is Stage.COMPUTE and profile != "glsl450":
-                with pytest.raises(ShaderkitError, match="E090"):
-                    emit_glsl(prog, e.name, profile)
-                continue
-            em = emit_glsl(prog, e.name, profile)
-            _check_golden(GOLDEN_DIR / f"{name}.{e.name}.{profile}.{e.stage.extension}", em.text)
-            diags = validate_glsl(em, e.stage, profile, entry_span=e.span)
-            assert diags == [], [d.message for d in diags]
+    path = Path(__file__).parent / "in" / "kernel.py"
+    prog = compile_source(path.read_text(encoding="utf-8"), "kernel.py")
+    (e,) = prog.entry_points
+    assert e.stage is Stage.COMPUTE
+    assert emit_glsl(prog, e.name, "glsl450").text.startswith("#version 450\n")
+    for profile in ("glsl330", "gles300"):
+        with pytest.raises(ShaderkitError, match="E090"):
+            emit_glsl(prog, e.name, profile)
 
 
 LIBRARY = sorted((Path(__file__).parent.parent / "library").glob("*.py"))
@@ -1383,14 +1212,3 @@ def test_library_effects_valid(glslang, path: Path):
             em = emit_glsl(prog, e.name, profile)
             diags = validate_glsl(em, e.stage, profile, entry_span=e.span)
             assert diags == [], (e.name, profile, [(d.message, str(d.span)) for d in diags])
-
-
-def _check_golden(path: Path, text: str) -> None:
-    """Compare with the golden file; `SHADERKIT_UPDATE_GOLDEN=1` (re)writes it instead."""
-    if UPDATE_GOLDEN or not path.exists():
-        if not UPDATE_GOLDEN:
-            pytest.fail(f"missing golden file {path}; run with SHADERKIT_UPDATE_GOLDEN=1 to create it")
-        path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(text)
-        return
-    assert text == path.read_text(), f"{path} differs; run with SHADERKIT_UPDATE_GOLDEN=1 if intended"

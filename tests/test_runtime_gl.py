@@ -235,7 +235,7 @@ def test_flat_lanes_and_inputs_are_checked_like_numpy(gl) -> None:
 
 
 def test_crt_example_from_the_language_reference(gl) -> None:
-    from test_crossval import CRT
+    CRT = (Path(__file__).parent / "in" / "crt.py").read_text(encoding="utf-8")  # LANGUAGE.md's example
 
     base = load_source(CRT, str(ROOT / "crt_example.py"), include=[str(ROOT)])
     ys, xs = np.mgrid[0:32, 0:32].astype(np.float32)

@@ -5,7 +5,8 @@ through `validate_wgsl` (naga via wgpu: no mocks). A few compute entries are als
 the wgpu device and compared with Python's semantics, because a rewrite that validates can
 still be wrong (floor division, swizzle stores, uniform offsets).
 
-Golden files live in tests/golden/wgsl/; `SHADERKIT_UPDATE_GOLDEN=1 pytest ...` rewrites them.
+Golden files of the hand-built programs live in tests/golden/wgsl/ (`SHADERKIT_UPDATE_GOLDEN=1 pytest ...`
+rewrites them); those of compiled effects are tests/test_snapshots.py's (tests/in -> tests/out/wgsl).
 """
 
 from __future__ import annotations
@@ -1532,119 +1533,16 @@ def _compile_source():
     return compile_source
 
 
-# The CRT example of LANGUAGE.md (its `from library.noise import hash12` line dropped: unused).
-CRT_SOURCE = '''\
-"""CRT monitor: barrel warp, scanlines, chroma shift and vignette."""
-from shaderkit.lang import *          # allowed and ignored by the compiler
+IN = Path(__file__).parent / "in"  # golden inputs: their WGSL is tests/test_snapshots.py's
 
 
-LINES = 240.0                         # a module constant
-CURVED = option(True)                 # compile-time option: one variant per value
-TAPS = option(3, choices=[1, 3, 5])   # compile-time option with a closed set of values
-
-class Params(Uniforms):               # one uniform block (std140 in GLSL, var<uniform> in WGSL)
-    resolution: vec2 = vec2(320.0, 240.0)
-    scan_strength: float = 0.35
-    chroma: float = 0.003
-    time: float = 0.0
-
-screen = Texture2D(filter="linear", wrap="clamp")   # texture + its sampler state
-
-class Quad(Attributes):               # vertex inputs
-    pos: vec2
-
-class V2F(Varyings):                  # vertex -> fragment
-    position: vec4 = builtin.position # the clip-space position
-    uv: vec2
-
-state = RenderState(blend="opaque", depth_write=True, cull="none")
-
-def warp(uv: vec2, k: vec2) -> vec2:
-    p = uv * 2.0 - 1.0
-    p = p * vec2(1.0 + p.y * p.y * k.x, 1.0 + p.x * p.x * k.y)
-    return p * 0.5 + 0.5
-
-@vertex
-def fullscreen(a: Quad) -> V2F:
-    return V2F(position=vec4(a.pos, 0.0, 1.0), uv=a.pos * 0.5 + 0.5)
-
-@fragment
-def crt(p: Params, v: V2F) -> vec4:
-    uv = warp(v.uv, vec2(0.031, 0.041)) if CURVED else v.uv
-    if uv.x < 0.0 or uv.x > 1.0 or uv.y < 0.0 or uv.y > 1.0:
-        return vec4(0.0, 0.0, 0.0, 1.0)
-    r = sample_lod(screen, uv + vec2(p.chroma, 0.0), 0.0).r
-    g = sample_lod(screen, uv, 0.0).g
-    b = sample_lod(screen, uv - vec2(p.chroma, 0.0), 0.0).b
-    scan = 1.0 - p.scan_strength * (0.5 - 0.5 * cos(uv.y * LINES * TAU))
-    return vec4(vec3(r, g, b) * scan, 1.0)
-'''
-
-
-def _crt_source() -> str:
-    return CRT_SOURCE
-
-
-SOURCES = {
-    "crt": None,  # LANGUAGE.md's example
-    "loops": """
-class P(Uniforms):
-    n: int = 4
-    gain: float = 0.5
-    invert: bool = False
-
-class Quad(Attributes):
-    pos: vec2
-
-class V2F(Varyings):
-    position: vec4 = builtin.position
-    uv: vec2
-    cell: int
-
-@vertex
-def vs(a: Quad) -> V2F:
-    return V2F(position=vec4(a.pos, 0.0, 1.0), uv=a.pos * 0.5 + 0.5, cell=int(a.pos.x * 4.0))
-
-@fragment
-def fs(p: P, v: V2F) -> vec4:
-    c = vec4(0.0, 0.0, 0.0, 1.0)
-    i = 0
-    while i < p.n:
-        i += 1
-        if i % 2 == 0:
-            continue
-        c.rg += vec2(v.uv.x * p.gain, float(v.cell // 3))
-    if p.invert:
-        c.rgb = 1.0 - c.rgb
-    if c.r < 0.0:
-        discard()
-    return c
-""",
-    "compute": """
-class CS(Attributes):
-    gid: uvec3 = builtin.global_invocation_id
-
-@compute(workgroup_size=(8, 8, 1))
-def grid(c: CS) -> ivec2:
-    x = int(c.gid.x) - 4
-    return ivec2(x // 3, x % -3)
-""",
-}
-
-
-@pytest.mark.parametrize("name", sorted(SOURCES))
-def test_compiled_effects(name: str) -> None:
-    compile_source = _compile_source()
-    src = SOURCES[name] or _crt_source()
-    prog = compile_source(src, f"{name}.py", {})
-    e = emit_wgsl(prog)
-    assert_valid(e)
-    check_golden(f"effect_{name}", e.text)
+def _input(name: str) -> str:
+    return (IN / f"{name}.py").read_text(encoding="utf-8")
 
 
 def test_compiled_compute_runs_with_python_semantics() -> None:
     compile_source = _compile_source()
-    e = emit_wgsl(compile_source(SOURCES["compute"], "compute.py", {}))
+    e = emit_wgsl(compile_source(_input("compute"), "compute.py", {}))
     needs_naga()
     import wgpu
 
@@ -1706,7 +1604,7 @@ def test_library_effects_validate(path: str, options: dict) -> None:
 
 def test_compiled_crt_maps_lines_back_to_the_source() -> None:
     compile_source = _compile_source()
-    src = _crt_source()
+    src = _input("crt")
     e = emit_wgsl(compile_source(src, "crt.py", {}))
     lines = e.text.splitlines()
     src_lines = src.splitlines()
