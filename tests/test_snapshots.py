@@ -319,7 +319,9 @@ def test_output_is_valid(case: Case, target: str, require_tool) -> None:
         return
     if target == "wgsl":
         reason = naga.unavailable_reason()
-        if reason is not None:
+        if reason is not None:  # as conftest's `missing`: a skip locally, a failure in CI
+            if os.environ.get("SHADERKIT_REQUIRE_ALL") == "1":
+                pytest.fail(f"required tool unavailable under SHADERKIT_REQUIRE_ALL=1: naga ({reason})")
             pytest.skip(f"naga unavailable: {reason}")
     else:
         require_tool("glslangValidator")
