@@ -245,11 +245,11 @@ def assert_valid(e: Emitted) -> None:
 
 def check_golden(name: str, text: str) -> None:
     path = GOLDEN / f"{name}.wgsl"
-    if UPDATE or not path.exists():
+    if not UPDATE and not path.exists():  # never written unasked: a skip here would hide a lost file
+        pytest.fail(f"missing golden file {path}; run with SHADERKIT_UPDATE_GOLDEN=1 to create it")
+    if UPDATE:
         path.parent.mkdir(parents=True, exist_ok=True)
         path.write_text(text, encoding="utf-8")
-        if not UPDATE:
-            pytest.skip(f"wrote new golden file {path}")
     assert text == path.read_text(encoding="utf-8"), f"{path} differs (SHADERKIT_UPDATE_GOLDEN=1 to accept)"
 
 
