@@ -12,6 +12,7 @@ from pathlib import Path
 
 from shaderkit import __version__
 from shaderkit.diagnostics import Diagnostic, ShaderkitError, Span, render
+from shaderkit.files import OutputError
 
 EXAMPLES = """\
 examples:
@@ -50,11 +51,23 @@ def _print_diags(diags: list[Diagnostic], stream=None) -> None:
 
 
 def write_atomically(files: dict[Path, str]) -> None:
-    """Write every file through a temporary next to it and a rename (`shaderkit.files`)."""
-    from shaderkit import files as atomic
+    """Write every file or none (`shaderkit.files.write_all`: temporaries, then renames); public
+    permissions, as these are outputs other users and tools read. An unwritable place raises
+    `OutputError`."""
+    from shaderkit.files import write_all
 
-    for path, text in files.items():
-        atomic.write_atomically(path, text, public=True)  # outputs other users and tools read
+    write_all(files, public=True)
+
+
+def _waiting(folder: Path) -> Callable[[], None]:
+    return lambda: print(f"shaderkit: waiting for another build into {folder} to finish", file=sys.stderr)
+
+
+def _name_clash(name: str, first: str, second: str) -> Diagnostic:
+    """E712 (as `variants` reports it): outputs are named after the effect, so two FILEs with one
+    stem would overwrite each other's."""
+    return Diagnostic("E712", f"two effects are named `{name}`: {first} and {second}", Span(second, 0, 0, 0, 0),
+                      "compile them into separate output folders (-o), or rename one")
 
 
 # ---- compile --------------------------------------------------------------------------------
@@ -73,9 +86,15 @@ def cmd_compile(args) -> int:
     files: dict[Path, str] = {}
     summary: list[dict] = []
     diags: list[Diagnostic] = []
+    named: dict[str, str] = {}  # effect name -> the file it came from
     for path in args.files:
         try:
             effect = load(path, options, args.include)
+            first = named.setdefault(effect.name, path)
+            if first != path:
+                if os.path.realpath(first) != os.path.realpath(path):
+                    diags.append(_name_clash(effect.name, first, path))
+                continue  # (the same file twice: its outputs once)
             for t in targets:
                 for o in effect.outputs(t):
                     files[out_dir / o.filename] = o.emitted.text
@@ -89,7 +108,10 @@ def cmd_compile(args) -> int:
     if diags:
         files = {}  # nothing is written when any effect fails
     else:
-        write_atomically(files)
+        from shaderkit.files import locked_folder
+
+        with locked_folder(out_dir, _waiting(out_dir)):  # one build at a time into a folder
+            write_atomically(files)
     if args.json:
         print(json.dumps({"ok": not diags, "files": [] if diags else summary,
                           "diagnostics": [d.to_json() for d in diags]}, indent=2))
@@ -216,8 +238,12 @@ def _extra_commands() -> list[tuple[str, Callable]]:
 
 def main(argv: list[str] | None = None) -> int:
     args_in = sys.argv[1:] if argv is None else argv
-    parser = build_parser(args_in[0] if args_in and args_in[0] in _BUILT_IN else None)
-    args = parser.parse_args(args_in)
+    try:
+        parser = build_parser(args_in[0] if args_in and args_in[0] in _BUILT_IN else None)
+        args = parser.parse_args(args_in)
+    except KeyboardInterrupt:
+        print("shaderkit: interrupted", file=sys.stderr)
+        return 130
     if not getattr(args, "command", None):
         parser.print_help()
         return 2
@@ -229,7 +255,11 @@ def main(argv: list[str] | None = None) -> int:
     except ShaderkitError as e:
         _print_diags(e.diagnostics)
         return 1
-    except KeyboardInterrupt:
+    except OutputError as e:  # the user's environment (a file in the way, permissions, a full disk)
+        print(f"shaderkit: error: {e}; nothing written", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:  # Ctrl-C: one line (workers ignore SIGINT: no traceback from them)
+        print("shaderkit: interrupted", file=sys.stderr)
         return 130
     except BrokenPipeError:  # `shaderkit compile --json ... | head`: the reader left, as with any tool
         devnull = os.open(os.devnull, os.O_WRONLY)

@@ -8,7 +8,8 @@ which a cold `shaderkit compile` would pay for.
 from __future__ import annotations
 
 import os
-from collections.abc import Callable
+from collections.abc import Callable, Iterator, Mapping
+from contextlib import contextmanager
 from pathlib import Path
 from typing import BinaryIO
 
@@ -49,3 +50,195 @@ def _temporary_next_to(path: Path) -> tuple[int, str]:
         except FileExistsError:
             continue
     raise FileExistsError(f"no free temporary name next to {path}")
+
+
+# ---- all-or-nothing output, and one build at a time into a folder ---------------------------
+
+
+class OutputError(Exception):
+    """A path the user named can't be written (not a folder, no permission, a full disk ...):
+    the user's environment, not a shaderkit bug. The message names the path and the OS's reason;
+    nothing of the output was left behind."""
+
+    def __init__(self, path: Path | str, reason: str):
+        super().__init__(f"cannot write {path}: {reason}")
+        self.path = str(path)
+        self.reason = reason
+
+
+def os_reason(e: OSError) -> str:
+    """`No space left on device`, `Not a directory` ...: the OS's words, without Python's."""
+    return e.strerror or str(e) or type(e).__name__
+
+
+def write_all(files: Mapping[Path, bytes | str | Callable[[BinaryIO], object]], *, public: bool = True) -> None:
+    """Write every file or none: each to a temporary next to it first, then all renamed into
+    place; on any failure every temporary (and every folder this call created) is removed and an
+    `OutputError` naming the path is raised. (A rename that fails after others succeeded can't
+    be undone; renames within a folder don't run out of space or permissions midway.)"""
+    made_dirs: list[Path] = []
+    temporaries: list[tuple[str, Path]] = []
+    current: Path | None = None  # the file being written; None while making folders
+    try:
+        for path, data in files.items():
+            path = Path(path)
+            current = None
+            made_dirs.extend(_make_folders(path.parent))
+            current = path
+            fd, tmp = _temporary_next_to(path)
+            temporaries.append((tmp, path))
+            with os.fdopen(fd, "wb") as f:
+                if callable(data):
+                    data(f)
+                else:
+                    f.write(data.encode("utf-8") if isinstance(data, str) else data)
+            if public:
+                umask = os.umask(0)
+                os.umask(umask)
+                os.chmod(tmp, 0o666 & ~umask)
+        for tmp, path in temporaries:
+            current = path
+            os.replace(tmp, path)
+        temporaries = []
+    except BaseException as e:
+        for tmp, _ in temporaries:
+            try:
+                os.unlink(tmp)
+            except OSError:
+                pass
+        for d in reversed(made_dirs):
+            try:
+                d.rmdir()
+            except OSError:
+                pass
+        if isinstance(e, OSError):
+            raise OutputError(current or e.filename or "the output", os_reason(e)) from None
+        raise
+
+
+def _make_folders(folder: Path) -> list[Path]:
+    """Create `folder` and its missing parents; the ones created, outermost first. A path
+    through a regular file, or an existing non-folder, raises the OSError naming it."""
+    missing: list[Path] = []
+    p = folder
+    while not p.is_dir():
+        if p.exists() or p.is_symlink():
+            why = "it exists and is not a folder" if p == folder else f"{p} is not a folder"
+            raise NotADirectoryError(20, why, str(folder))
+        missing.append(p)
+        if p.parent == p:
+            break
+        p = p.parent
+    made: list[Path] = []
+    for d in reversed(missing):
+        try:
+            d.mkdir()
+            made.append(d)
+        except FileExistsError:
+            if not d.is_dir():
+                raise
+    return made
+
+
+def output_folder_error(folder: Path | str) -> OutputError | None:
+    """Why `folder` can't take output, found before any work: it (or a parent) is not a
+    folder, or it can't be created or written. None when it can."""
+    p = Path(folder)
+    probe = p
+    while not probe.exists() and not probe.is_symlink() and probe.parent != probe:
+        probe = probe.parent
+    if probe.exists() and not probe.is_dir():
+        return OutputError(folder, "Not a directory" if probe == p else f"{probe} is not a folder")
+    if not os.access(probe, os.W_OK | os.X_OK):
+        return OutputError(folder, "Permission denied" if probe == p else f"Permission denied ({probe})")
+    return None
+
+
+@contextmanager
+def locked_folder(folder: Path | str, waiting: Callable[[], object] | None = None) -> Iterator[Path]:
+    """Hold an exclusive OS lock on the output folder `folder` (created if missing) while
+    writing into it, so that concurrent builds into one folder (processes or threads) take
+    turns instead of mixing their files. `waiting` is called once if another build holds it.
+
+    POSIX: `flock` on the folder itself (no lock file is left in the output). Windows:
+    `msvcrt.locking` on `folder/.shaderkit.lock`. The folder is removed again if this call
+    created it and nothing was written into it.
+    """
+    p = Path(folder)
+    try:
+        made = _make_folders(p)
+    except OSError as e:
+        raise OutputError(e.filename or p, os_reason(e)) from None
+    try:
+        with _lock(p, waiting):
+            yield p
+    finally:
+        for d in reversed(made):
+            try:
+                d.rmdir()  # (fails, as wanted, once anything is inside)
+            except OSError:
+                pass
+
+
+def _flock(fcntl, folder: Path, waiting: Callable[[], object] | None) -> int:
+    """An open descriptor of `folder` holding its exclusive `flock`."""
+    while True:
+        try:
+            fd = os.open(folder, os.O_RDONLY | getattr(os, "O_DIRECTORY", 0) | getattr(os, "O_CLOEXEC", 0))
+        except OSError as e:
+            raise OutputError(folder, os_reason(e)) from None
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            if waiting is not None:
+                waiting()
+                waiting = None
+            fcntl.flock(fd, fcntl.LOCK_EX)
+        try:  # the folder locked may have been removed (and made again) while this one waited
+            if os.path.samestat(os.fstat(fd), os.stat(folder)):
+                return fd
+        except FileNotFoundError:
+            pass
+        os.close(fd)
+        _make_folders(folder)
+
+
+@contextmanager
+def _lock(folder: Path, waiting: Callable[[], object] | None) -> Iterator[None]:
+    try:
+        import fcntl
+    except ImportError:  # Windows
+        fcntl = None  # type: ignore[assignment]
+    if fcntl is not None:
+        fd = _flock(fcntl, folder, waiting)
+        try:
+            yield
+        finally:
+            os.close(fd)  # releases the lock
+        return
+    import msvcrt  # pragma: no cover - Windows only
+
+    lock_path = folder / ".shaderkit.lock"
+    try:
+        fd = os.open(lock_path, os.O_RDWR | os.O_CREAT, 0o666)
+    except OSError as e:
+        raise OutputError(lock_path, os_reason(e)) from None
+    try:
+        try:
+            msvcrt.locking(fd, msvcrt.LK_NBLCK, 1)
+        except OSError:
+            if waiting is not None:
+                waiting()
+            while True:
+                try:
+                    msvcrt.locking(fd, msvcrt.LK_LOCK, 1)  # (retries for ~10 s, then raises)
+                    break
+                except OSError:
+                    continue
+        try:
+            yield
+        finally:
+            os.lseek(fd, 0, os.SEEK_SET)
+            msvcrt.locking(fd, msvcrt.LK_UNLCK, 1)
+    finally:
+        os.close(fd)
