@@ -110,8 +110,13 @@ def cmd_compile(args) -> int:
     else:
         from shaderkit.files import locked_folder
 
-        with locked_folder(out_dir, _waiting(out_dir)):  # one build at a time into a folder
-            write_atomically(files)
+        try:
+            with locked_folder(out_dir, _waiting(out_dir)):  # one build at a time into a folder
+                write_atomically(files)
+        except OutputError as e:
+            if not args.json:
+                raise  # main: one line, exit 1
+            diags.append(Diagnostic("E710", f"{e}; nothing written", Span(e.path, 0, 0, 0, 0)))
     if args.json:
         print(json.dumps({"ok": not diags, "files": [] if diags else summary,
                           "diagnostics": [d.to_json() for d in diags]}, indent=2))

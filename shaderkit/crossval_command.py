@@ -37,9 +37,16 @@ def register(subparsers: Any, common: Callable[[argparse.ArgumentParser], None],
     p.set_defaults(run=_run)
 
 
-
-
 def _run(args: argparse.Namespace) -> int:
     from shaderkit.crossval import cmd_crossval
 
-    return cmd_crossval(args)
+    if not args.images:
+        return cmd_crossval(args)
+    from shaderkit.files import staged_folder
+
+    # the images go to a staging folder and move into --images only when the run finished:
+    # a folder that can't take them is reported before any run, and a full disk, Ctrl-C or an
+    # error midway leaves none of them (OutputError: exit 1 with the path and the reason)
+    with staged_folder(args.images) as staging:
+        args.images = str(staging)
+        return cmd_crossval(args)

@@ -148,7 +148,7 @@ def output_folder_error(folder: Path | str) -> OutputError | None:
     while not probe.exists() and not probe.is_symlink() and probe.parent != probe:
         probe = probe.parent
     if probe.exists() and not probe.is_dir():
-        return OutputError(folder, "Not a directory" if probe == p else f"{probe} is not a folder")
+        return OutputError(folder, "it exists and is not a folder" if probe == p else f"{probe} is not a folder")
     if not os.access(probe, os.W_OK | os.X_OK):
         return OutputError(folder, "Permission denied" if probe == p else f"Permission denied ({probe})")
     return None
@@ -242,3 +242,80 @@ def _lock(folder: Path, waiting: Callable[[], object] | None) -> Iterator[None]:
             msvcrt.locking(fd, msvcrt.LK_UNLCK, 1)
     finally:
         os.close(fd)
+
+
+@contextmanager
+def staged_folder(folder: Path | str) -> Iterator[Path]:
+    """For outputs written one by one as a command goes (crossval's images, render's frames):
+    yields an empty staging folder beside `folder` to write into; when the block ends normally
+    its files are moved into `folder` (made if missing, under `locked_folder`), and when it
+    raises, the staging folder (and any folder made for it) is removed, so nothing is left
+    behind. An OSError from the block comes out as `OutputError` naming `folder`."""
+    target = Path(folder)
+    problem = output_folder_error(target)
+    if problem is not None:
+        raise problem
+    try:
+        made = _make_folders(target.parent)
+        staging = _new_folder_next_to(target)
+    except OSError as e:
+        raise OutputError(target, os_reason(e)) from None
+    try:
+        try:
+            yield staging
+        except OSError as e:
+            rel = _inside(e.filename, staging)
+            raise OutputError(target / rel if rel is not None else e.filename or target, os_reason(e)) from None
+        with locked_folder(target):
+            for src in sorted(staging.rglob("*")):
+                if src.is_dir():
+                    continue
+                dest = target / src.relative_to(staging)
+                try:
+                    _make_folders(dest.parent)
+                    os.replace(src, dest)
+                except OSError as e:
+                    raise OutputError(dest, os_reason(e)) from None
+    except BaseException:
+        _remove_tree(staging)
+        for d in reversed(made):
+            try:
+                d.rmdir()
+            except OSError:
+                pass
+        raise
+    _remove_tree(staging)
+
+
+def _inside(name: object, folder: Path) -> Path | None:
+    """`name` relative to `folder` when it is a path inside it."""
+    try:
+        return Path(str(name)).relative_to(folder) if name else None
+    except ValueError:
+        return None
+
+
+def _new_folder_next_to(path: Path) -> Path:
+    for n in range(10_000):
+        p = path.parent / f".{path.name}.{os.getpid()}.{n}.staging"
+        try:
+            p.mkdir(mode=0o700)
+            return p
+        except FileExistsError:
+            continue
+    raise FileExistsError(f"no free staging name next to {path}")
+
+
+def _remove_tree(folder: Path) -> None:
+    """Remove a staging folder and what is in it (no shutil: see the module's docstring)."""
+    if not folder.exists():
+        return
+    for p in sorted(folder.rglob("*"), key=lambda q: len(q.parts), reverse=True):
+        try:
+            p.rmdir() if p.is_dir() and not p.is_symlink() else p.unlink()
+        except OSError:
+            pass
+    try:
+        folder.rmdir()
+    except OSError:
+        pass

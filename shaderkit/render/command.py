@@ -102,6 +102,7 @@ def _unavailable(message: str) -> ShaderkitError:
 
 
 def cmd_render(args: argparse.Namespace) -> int:
+    from shaderkit.files import output_folder_error, staged_folder
     from shaderkit.render.images import write_gif, write_png
     from shaderkit.render.scene import load_scene
 
@@ -122,6 +123,9 @@ def cmd_render(args: argparse.Namespace) -> int:
     gif = out.suffix.lower() == ".gif"
     if not gif and out.suffix.lower() not in (".png", ""):
         _usage(f"-o expects a .png or .gif file, got {args.output!r}")
+    problem = output_folder_error(out.parent)  # before the scene is loaded and drawn
+    if problem is not None:
+        raise problem
     t0 = time.perf_counter()
     scene = load_scene(args.scene)  # ShaderkitError: reported by the CLI, exit 1, nothing written
     size = size or scene.settings.size
@@ -133,13 +137,15 @@ def cmd_render(args: argparse.Namespace) -> int:
         raise
     except RuntimeError as e:  # GlUnavailable / WebGpuUnavailable: no driver here
         raise _unavailable(f"cannot render with backend {backend}: {e}") from None
-    if gif:
-        write_gif(out, frames, args.fps)
-        written = [out]
-    else:
-        written = frame_paths(out, len(frames))
-        for path, f in zip(written, frames, strict=True):
-            write_png(path, f)
+    written = [out] if gif else frame_paths(out, len(frames))
+    # every frame or none: written into a staging folder beside them, moved there at the end
+    # (a file in the way, permissions, a full disk: OutputError, exit 1, nothing left behind)
+    with staged_folder(out.parent) as staging:
+        if gif:
+            write_gif(staging / out.name, frames, args.fps)
+        else:
+            for path, f in zip(written, frames, strict=True):
+                write_png(staging / path.relative_to(out.parent), f)
     if not args.quiet:
         what = f"{len(frames)} frames" if len(frames) > 1 else "1 frame"
         where = written[0] if len(written) == 1 else f"{written[0]} ... {written[-1]}"

@@ -12,9 +12,9 @@ Written layout (`write_build`):
     DIR/manifest.json
     DIR/files/<output name, its sha256[:16] before the extension>   e.g. relief.shade.glsl330.3f2a…c1.frag
 Every distinct text is stored once; variants whose code is identical share the file.
-Everything is written to a staging folder first and moved into place only when the whole build
-succeeded; `manifest.json` is replaced last, so a reader never sees a manifest naming a file
-that is not there.
+Everything is written to temporaries first and renamed into place only when all of them were
+written; `manifest.json` is replaced last, so a reader never sees a manifest naming a file
+that is not there, and builds into one folder take turns (an OS lock on the folder).
 """
 
 from __future__ import annotations
@@ -22,8 +22,6 @@ from __future__ import annotations
 import hashlib
 import json
 import os
-import shutil
-import tempfile
 import time
 from collections.abc import Callable, Mapping, Sequence
 from concurrent.futures import FIRST_COMPLETED, Executor, Future, wait
@@ -36,6 +34,7 @@ from shaderkit.api import Effect
 from shaderkit.compiler import load_modules, option_decls
 from shaderkit.diagnostics import Diagnostic, ShaderkitError, Span
 from shaderkit.emit import Output
+from shaderkit.files import locked_folder, write_all
 from shaderkit.frontend.modules import ModuleSet
 from shaderkit.ir.nodes import Program
 from shaderkit.variants.cache import VariantCache, cache_key
@@ -599,8 +598,13 @@ def _files_of(old_manifest: Path) -> set[str]:
 def write_build(result: BuildResult, out_dir: str | Path,
                 extra_files: Mapping[str, str] | None = None,
                 packages: Mapping[str, Mapping[str, str]] | None = None,
-                warn: Callable[[str], None] | None = None) -> Path:
+                warn: Callable[[str], None] | None = None,
+                waiting: Callable[[], object] | None = None) -> Path:
     """Write `result` (which must be ok) into `out_dir`; returns the manifest's path.
+
+    Builds into one folder take turns (an OS lock on it, `shaderkit.files.locked_folder`;
+    `waiting` is called if another holds it). Every file is written or none: a folder that
+    can't be written raises `shaderkit.files.OutputError`.
 
     `extra_files` are more files (relative path -> text), e.g. the packages; `packages` says which
     package file belongs to which effect, for the manifest.
@@ -621,33 +625,18 @@ def write_build(result: BuildResult, out_dir: str | Path,
     files["manifest.json"] = json_text(manifest(result, packages), depth=4)  # one line per variant
     data = {rel: text.encode("utf-8") for rel, text in files.items()}
 
-    exists = out.is_dir()
-    # a rebuild only touches what changed (a warm rebuild writes nothing at all)
-    changed = {rel: b for rel, b in data.items() if not (exists and _holds(out / rel, b))}
-    stale = (_files_of(out / "manifest.json") - set(data)) if exists else set()
-    if not changed and not stale:
-        return out / "manifest.json"
-    out.parent.mkdir(parents=True, exist_ok=True)
-    staging = Path(tempfile.mkdtemp(prefix=f".{out.name}.staging-", dir=out.parent))
-    try:
-        for rel, b in changed.items():
-            p = staging / rel
-            p.parent.mkdir(parents=True, exist_ok=True)
-            p.write_bytes(b)
-        if not exists:
-            try:
-                os.rename(staging, out)  # the whole folder appears at once
-                return out / "manifest.json"
-            except OSError:
-                pass  # someone created it meanwhile: fall back to moving file by file
-        for rel in changed:
-            if rel == "manifest.json":
-                continue
-            dest = out / rel
-            dest.parent.mkdir(parents=True, exist_ok=True)
-            os.replace(staging / rel, dest)  # content-addressed names: replacing is harmless
-        if "manifest.json" in changed:
-            os.replace(staging / "manifest.json", out / "manifest.json")  # last: it names only present files
+    # one build at a time into a folder: the lock covers reading the old manifest (what is
+    # stale) through the last rename, so concurrent builds can't prune each other's files
+    with locked_folder(out, waiting):
+        old = _files_of(out / "manifest.json")
+        # a rebuild only touches what changed (a warm rebuild writes nothing at all)
+        changed = {out / rel: b for rel, b in data.items() if rel != "manifest.json" and not _holds(out / rel, b)}
+        if not _holds(out / "manifest.json", data["manifest.json"]):
+            changed[out / "manifest.json"] = data["manifest.json"]  # last: it names only present files
+        stale = old - set(data)
+        if not changed and not stale:
+            return out / "manifest.json"
+        write_all(changed, public=True)  # every file or none (OutputError: none)
         for rel in stale:
             try:
                 (out / rel).unlink()
@@ -656,10 +645,7 @@ def write_build(result: BuildResult, out_dir: str | Path,
             except OSError as e:
                 if warn:
                     warn(f"cannot remove stale {out / rel}: {e}")
-        return out / "manifest.json"
-    finally:
-        if staging.exists():
-            shutil.rmtree(staging, ignore_errors=True)
+    return out / "manifest.json"
 
 
 def _holds(path: Path, data: bytes) -> bool:

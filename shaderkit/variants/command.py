@@ -76,6 +76,11 @@ def _fail(message: str, hint: str | None = None, code: str = "E711") -> Shaderki
     return ShaderkitError([Diagnostic(code, message, Span(CLI_FILE, 0, 0, 0, 0), hint)])
 
 
+def _unwritable(e: Exception) -> Diagnostic:
+    return _fail(str(e), "choose another output folder (-o), or free space / fix its permissions",
+                 "E710").diagnostics[0]
+
+
 def _parse_option_args(pairs: list[str] | None, cli: _Cli) -> list[tuple[str, list[str], Span, list[Span]]]:
     out = []
     for raw in pairs or []:
@@ -199,6 +204,14 @@ def cmd_variants(args: argparse.Namespace) -> int:
     if diags:
         return finish(1)
 
+    # an output folder that can't be written is reported before minutes of building
+    from shaderkit.files import OutputError, output_folder_error
+
+    unwritable = output_folder_error(args.output)
+    if unwritable is not None:
+        diags.append(_unwritable(unwritable))
+        return finish(1)
+
     # enumerate (pruning) and only then build: an empty space is an error before any work
     planned = []
     for src, space in jobs:
@@ -226,9 +239,14 @@ def cmd_variants(args: argparse.Namespace) -> int:
     try:
         files, index = package_files(kinds, result.variants, result.spaces)
         manifest = write_build(result, args.output, files, index,
-                               warn=lambda m: print(f"shaderkit: warning: {m}", file=sys.stderr))
+                               warn=lambda m: print(f"shaderkit: warning: {m}", file=sys.stderr),
+                               waiting=lambda: print(f"shaderkit: waiting for another build into {args.output} "
+                                                     "to finish", file=sys.stderr))
     except ShaderkitError as e:
         diags.extend(e.diagnostics)
+        return finish(1, summary)
+    except OutputError as e:  # a full disk, permissions ...: nothing of this build was left behind
+        diags.append(_unwritable(e))
         return finish(1, summary)
     summary["manifest"] = str(manifest)
     summary["packages"] = index
