@@ -178,6 +178,7 @@ class BuildStats:
     cache_hits: int = 0
     cache_misses: int = 0
     cache_corrupt: int = 0
+    workers: int = 0  # worker processes started (0: none, or the caller's executor)
     seconds: float = 0.0
 
     def to_json(self) -> dict:
@@ -242,28 +243,115 @@ def _mp_context() -> BaseContext:
     return multiprocessing.get_context("spawn")
 
 
+# A worker's memory once it has validated both kinds (a forked interpreter with the compiler,
+# glslangValidator's pipes, wgpu's naga device): measured ~55 MB resident, ~25 MB of it its own
+# (library/parallax.py, -j 4 against -j 1), doubled for larger effects. `-j` is capped so that
+# the workers fit in half the memory available when the pool starts (docs/variants.md).
+WORKER_MEMORY = 128 * 2**20
+
+
+def available_memory() -> int | None:
+    """Bytes of memory available now (Linux: MemAvailable, and a cgroup v2 limit if lower);
+    None where it can't be read, and then nothing is capped."""
+    found: list[int] = []
+    try:
+        with open("/proc/meminfo", encoding="ascii") as f:
+            for line in f:
+                if line.startswith("MemAvailable:"):
+                    found.append(int(line.split()[1]) * 1024)
+                    break
+    except (OSError, ValueError, IndexError):
+        pass
+    try:
+        with open("/sys/fs/cgroup/memory.max", encoding="ascii") as f:
+            limit = f.read().strip()
+        if limit != "max":
+            with open("/sys/fs/cgroup/memory.current", encoding="ascii") as f:
+                found.append(max(0, int(limit) - int(f.read().strip())))
+    except (OSError, ValueError):
+        pass
+    if not found:
+        try:
+            found.append(os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE"))
+        except (AttributeError, ValueError, OSError):
+            return None
+    return min(found)
+
+
+def memory_cap(requested: int, available: int | None = None) -> int:
+    """`requested` workers, at most as many as fit in half of `available` (default: now)."""
+    available = available_memory() if available is None else available
+    if available is None:
+        return requested
+    return max(1, min(requested, available // 2 // WORKER_MEMORY))
+
+
+def _ignore_sigint() -> None:
+    """Each worker's initializer: Ctrl-C goes to the whole process group, and it is the main
+    process that handles it (cancels what is queued, prints one line, exits 130); a worker
+    would only print a KeyboardInterrupt traceback."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _copy_outcome(outer: Future, inner: Future) -> None:
+    if inner.cancelled():
+        outer.cancel()
+    elif inner.exception() is not None:
+        outer.set_exception(inner.exception())
+    else:
+        outer.set_result(inner.result())
+
+
 class _LazyPool(Executor):
-    """A ProcessPoolExecutor started on the first submit, so a fully cached build starts no
-    processes."""
+    """A ProcessPoolExecutor of at most `workers` processes that starts no more processes than
+    it has tasks: tasks are held until there are `workers` of them (then the pool starts with
+    `workers`) or until `start()` (then with one per task held). A fully cached build starts
+    none. (`ProcessPoolExecutor` with fork starts all its processes on the first submit.)"""
 
     def __init__(self, workers: int):
         self.workers = workers
+        self.started = 0  # processes the pool was started with
         self._pool: Executor | None = None
+        self._held: list[tuple[Future, Callable, tuple, dict]] = []
 
     def submit(self, fn, /, *args, **kwargs) -> Future:  # type: ignore[override]
+        if self._pool is not None:
+            return self._pool.submit(fn, *args, **kwargs)
+        f: Future = Future()
+        self._held.append((f, fn, args, kwargs))
+        if len(self._held) >= self.workers:
+            self.start()
+        return f
+
+    def start(self) -> None:
+        """Start the pool for the tasks held (if any) and hand them over."""
+        if not self._held:
+            return
         if self._pool is None:
             from concurrent.futures import ProcessPoolExecutor
 
-            self._pool = ProcessPoolExecutor(max_workers=self.workers, mp_context=_mp_context())
-        return self._pool.submit(fn, *args, **kwargs)
+            self.started = min(self.workers, len(self._held))
+            self._pool = ProcessPoolExecutor(max_workers=self.started, mp_context=_mp_context(),
+                                             initializer=_ignore_sigint)
+        held, self._held = self._held, []
+        for f, fn, args, kwargs in held:
+            if f.set_running_or_notify_cancel():
+                inner = self._pool.submit(fn, *args, **kwargs)
+                inner.add_done_callback(lambda i, f=f: _copy_outcome(f, i))
 
     def shutdown(self, wait: bool = True, *, cancel_futures: bool = False) -> None:
+        held, self._held = self._held, []
+        for f, *_ in held:
+            f.cancel()
         if self._pool is not None:
             self._pool.shutdown(wait=wait, cancel_futures=cancel_futures)
 
 
 def default_executor(jobs: int | None) -> Executor:
-    n = jobs if jobs is not None else (os.cpu_count() or 1)
+    """`jobs` workers (default: the CPUs), capped by memory (`memory_cap`); 1: this process."""
+    n = memory_cap(jobs if jobs is not None else (os.cpu_count() or 1))
     return SerialExecutor() if n <= 1 else _LazyPool(n)
 
 
@@ -405,7 +493,7 @@ def build_many(effects: Sequence[tuple[EffectSource, Sequence[Mapping[str, objec
     # 2. compile what missed; hand each distinct text to the executor (in batches) as soon as it exists
     own_executor = executor is None
     ex = executor if executor is not None else default_executor(jobs)
-    workers = jobs or getattr(ex, "workers", None) or getattr(ex, "_max_workers", None) or os.cpu_count() or 1
+    workers = getattr(ex, "workers", None) or jobs or getattr(ex, "_max_workers", None) or os.cpu_count() or 1
     to_compile = sum(1 for vb in builds if not all(vb.from_cache.get(t) for t in targets))
     batcher = _Batcher(ex, workers, to_compile)
     units: dict[tuple[str, str | None, str], _Unit] = {}
@@ -464,6 +552,8 @@ def build_many(effects: Sequence[tuple[EffectSource, Sequence[Mapping[str, objec
                 else:
                     settle(u, [])
         batcher.flush()
+        if isinstance(ex, _LazyPool):
+            ex.start()  # the tasks it held back, with no more processes than there are of them
         # 3. collect validation results as they finish
         while batcher.pending:
             done, _ = wait(list(batcher.pending), return_when=FIRST_COMPLETED)
@@ -483,6 +573,7 @@ def build_many(effects: Sequence[tuple[EffectSource, Sequence[Mapping[str, objec
         if own_executor:
             ex.shutdown(wait=True, cancel_futures=True)
         progress.finish()
+    stats.workers = getattr(ex, "started", 0) if isinstance(ex, _LazyPool) else 0
 
     # 4. validation verdicts back to every variant that shares a text; cache what is clean
     diagnostics.extend(compile_errors)
