@@ -91,7 +91,7 @@ def _source_line(path: str, line: int, sources: dict[str, str] | None) -> str | 
             text = Path(path).read_text(encoding="utf-8", errors="replace")
         except OSError:
             return None
-    lines = text.splitlines()
+    lines = text.removeprefix("\ufeff").splitlines()  # (columns count after a BOM, as the lexer's do)
     if 1 <= line <= len(lines):
         return lines[line - 1]
     return None

@@ -29,13 +29,22 @@ except ImportError:  # each terminal may start with any character: no dispatch
 
 # how each bracket changes the depth: one look-up per token for both kinds
 _BRACKETS = {"LPAR": 1, "LSQB": 1, "LBRACE": 1, "RPAR": -1, "RSQB": -1, "RBRACE": -1}
-_TAB_LEN = 8  # lark's PythonIndenter
+_TAB_LEN = 8  # Python's tokenizer (a tab moves to the next multiple of 8)
+_BOM = "\ufeff"
 _ASCII = [chr(i) for i in range(128)]
 _ASCII_SET = frozenset(_ASCII)
 
 
 class TooDeep(Exception):
     """More open brackets or indentation levels than the bound, at `tok`."""
+
+    def __init__(self, tok: Token):
+        self.tok = tok
+
+
+class InconsistentTabs(Exception):
+    """Python's TabError: the indentation at `tok` (a newline) means a different block with a
+    tab as 8 columns than with a tab as 1."""
 
     def __init__(self, tok: Token):
         self.tok = tok
@@ -120,7 +129,9 @@ class Lexer:
         new = str.__new__
         # (`before` is the offset before the line's first character: a column is `pos - before`)
         pos, line, before, end_of_text = 0, 1, -1, len(text)
-        paren, levels = 0, [0]
+        if text.startswith(_BOM):  # (as Python: a UTF-8 BOM starts the file; columns count after it)
+            pos, before = 1, 0
+        paren, levels, alt_levels = 0, [0], [0]  # (alt: the same indents with tab = 1; `_tab_error`)
         too_deep = False  # paren > bound or len(levels) > bound: raised at the next token, as lark's chain did
         tok = None  # the last token scanned (not an ignored one)
         out: list[Token] = []  # (`out.append(t)` runs inline; a bound `append` local is a call)
@@ -158,9 +169,12 @@ class Lexer:
                     return out, TooDeep(tok)
                 out.append(tok)
                 indent_str = value.rsplit("\n", 1)[1]
-                indent = indent_str.count(" ") + indent_str.count("\t") * _TAB_LEN
+                indent, alt = _indents(indent_str) if "\t" in indent_str else (len(indent_str), len(indent_str))
+                if _tab_error(indent, alt, levels, alt_levels):
+                    return out, InconsistentTabs(tok)
                 if indent > levels[-1]:
                     levels.append(indent)
+                    alt_levels.append(alt)
                     indent_tok = Token.new_borrow_pos("_INDENT", indent_str, tok)
                     if len(levels) > bound:
                         return out, TooDeep(indent_tok)
@@ -168,6 +182,7 @@ class Lexer:
                 else:
                     while indent < levels[-1]:
                         levels.pop()
+                        alt_levels.pop()
                         out.append(Token.new_borrow_pos("_DEDENT", indent_str, tok))
                     if indent != levels[-1]:
                         expected = levels[-1]
@@ -189,6 +204,35 @@ class Lexer:
         last = out[-1] if out else None
         out.append(Token.new_borrow_pos("$END", "", last) if last else Token("$END", "", 0, 1, 1))
         return out, None
+
+
+def _indents(indent: str) -> tuple[int, int]:
+    """A line's indentation as Python's tokenizer measures it twice: a tab to the next multiple
+    of 8 columns, and a tab as 1 (a form feed restarts both)."""
+    col = alt = 0
+    for c in indent:
+        if c == "\t":
+            col = (col // _TAB_LEN + 1) * _TAB_LEN
+            alt += 1
+        elif c == "\f":
+            col = alt = 0
+        else:
+            col += 1
+            alt += 1
+    return col, alt
+
+
+def _tab_error(col: int, alt: int, levels: list[int], alt_levels: list[int]) -> bool:
+    """Python's rule (TabError): the line must open, stay in or close to the same block under
+    both measures. `levels` / `alt_levels` are the open blocks' indents by each."""
+    if col == levels[-1]:
+        return alt != alt_levels[-1]
+    if col > levels[-1]:
+        return alt <= alt_levels[-1]
+    i = len(levels) - 1
+    while i > 0 and col < levels[i]:
+        i -= 1
+    return col == levels[i] and alt != alt_levels[i]  # (no level at all: the dedent error)
 
 
 def _is_blanks(pattern: str) -> bool:

@@ -24,7 +24,7 @@ from lark.tree import Tree
 
 from shaderkit.diagnostics import Diagnostic, ShaderkitError, Span
 from shaderkit.frontend import ast
-from shaderkit.frontend.lexer import Lexer, TooDeep
+from shaderkit.frontend.lexer import InconsistentTabs, Lexer, TooDeep
 from shaderkit.frontend.lexer import Unsupported as LexerUnsupported
 
 GRAMMAR_PATH = Path(__file__).resolve().parent.parent.parent / "grammar" / "shaderkit.lark"
@@ -332,7 +332,7 @@ def _lexed(lexer: Lexer, src: str) -> list:
         tokens: list = []
         try:  # the pass reads a line ahead: a lexer error there comes before the tokens it holds
             tokens.extend(_soft_keywords(lexer.tokens(src)))
-        except (UnexpectedCharacters, DedentError, TooDeep) as e:
+        except (UnexpectedCharacters, DedentError, TooDeep, InconsistentTabs) as e:
             tokens.append(_LexerError(e))
         return tokens
     tokens, error = lexer.lex(src)
@@ -867,6 +867,12 @@ def parse_module(text: str, path: str) -> ast.Module:
     except TooDeep as e:
         raise ShaderkitError(
             [Diagnostic("E005", f"nesting deeper than {MAX_NESTING} levels", _tok_span(path, e.tok))]
+        ) from None
+    except InconsistentTabs as e:  # Python's TabError; the line is the one the newline token ends on
+        line = e.tok.end_line
+        raise ShaderkitError(
+            [Diagnostic("E001", "inconsistent use of tabs and spaces in indentation", Span(path, line, 1, line, 2),
+                        "indent with spaces only (or tabs only): Python rejects this mix (TabError)")]
         ) from None
     except DedentError as e:
         line = _dedent_line(src, str(e))
