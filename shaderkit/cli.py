@@ -90,11 +90,12 @@ def cmd_compile(args) -> int:
     for path in args.files:
         try:
             effect = load(path, options, args.include)
-            first = named.setdefault(effect.name, path)
-            if first != path:
+            first = named.get(effect.name)
+            if first is not None:
                 if os.path.realpath(first) != os.path.realpath(path):
                     diags.append(_name_clash(effect.name, first, path))
                 continue  # (the same file twice: its outputs once)
+            named[effect.name] = path
             for t in targets:
                 for o in effect.outputs(t):
                     files[out_dir / o.filename] = o.emitted.text
