@@ -145,8 +145,11 @@ def output_folder_error(folder: Path | str) -> OutputError | None:
     folder, or it can't be created or written. None when it can."""
     p = Path(folder)
     probe = p
-    while not probe.exists() and not probe.is_symlink() and probe.parent != probe:
-        probe = probe.parent
+    try:
+        while not probe.exists() and not probe.is_symlink() and probe.parent != probe:
+            probe = probe.parent
+    except OSError as e:  # a name too long, a loop of links ...
+        return OutputError(folder, os_reason(e))
     if probe.exists() and not probe.is_dir():
         return OutputError(folder, "it exists and is not a folder" if probe == p else f"{probe} is not a folder")
     if not os.access(probe, os.W_OK | os.X_OK):
