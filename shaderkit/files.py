@@ -96,6 +96,9 @@ def write_all(files: Mapping[Path, bytes | str | Callable[[BinaryIO], object]], 
                 umask = os.umask(0)
                 os.umask(umask)
                 os.chmod(tmp, 0o666 & ~umask)
+        for _, path in temporaries:  # (a rename onto a folder fails: find it before renaming any)
+            current = path
+            _replaceable(path)
         for tmp, path in temporaries:
             current = path
             os.replace(tmp, path)
@@ -114,6 +117,12 @@ def write_all(files: Mapping[Path, bytes | str | Callable[[BinaryIO], object]], 
         if isinstance(e, OSError):
             raise OutputError(current or e.filename or "the output", os_reason(e)) from None
         raise
+
+
+def _replaceable(path: Path) -> None:
+    """Raise the OSError a rename onto `path` would give when `path` is a folder."""
+    if path.is_dir() and not path.is_symlink():
+        raise IsADirectoryError(21, "Is a directory", str(path))
 
 
 def _make_folders(folder: Path) -> list[Path]:
@@ -270,10 +279,14 @@ def staged_folder(folder: Path | str) -> Iterator[Path]:
             rel = _inside(e.filename, staging)
             raise OutputError(target / rel if rel is not None else e.filename or target, os_reason(e)) from None
         with locked_folder(target):
-            for src in sorted(staging.rglob("*")):
-                if src.is_dir():
-                    continue
-                dest = target / src.relative_to(staging)
+            moves = [(src, target / src.relative_to(staging)) for src in sorted(staging.rglob("*"))
+                     if not src.is_dir()]
+            for _, dest in moves:  # (as in write_all: a folder in the way is found before any move)
+                try:
+                    _replaceable(dest)
+                except OSError as e:
+                    raise OutputError(dest, os_reason(e)) from None
+            for src, dest in moves:
                 try:
                     _make_folders(dest.parent)
                     os.replace(src, dest)

@@ -410,3 +410,249 @@ def test_a_valid_effect_importing_a_sibling_opens_only_the_two_files_and_the_lib
     opened = {os.path.realpath(a) for e, a in r.events if e == "open"}
     assert opened == {os.path.realpath(main), os.path.realpath(tmp_path / "helpers.py"),
                       os.path.realpath(REPO / "library" / "noise.py")}, opened
+
+
+# =============================================================================================
+# Hostile output locations, concurrent builds, interrupts, and odd indentation / encodings
+# (issue 19 items 9, 10, 17, 20). These run the real command line in subprocesses: whatever the
+# place, the result is a clean success or one line naming the path (exit 1), never "internal
+# error" (exit 3) or a traceback, and never a half-written output or a leftover temporary.
+
+import random  # noqa: E402
+import signal  # noqa: E402
+import subprocess  # noqa: E402
+import threading  # noqa: E402
+import time  # noqa: E402
+
+FADE = str(REPO / "library" / "fade.py")
+
+
+def shaderkit(*args: str, cwd: Path = REPO, timeout: float = 300) -> subprocess.CompletedProcess:
+    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    return subprocess.run([sys.executable, "-m", "shaderkit.cli", *args], capture_output=True, text=True,
+                          env=env, cwd=cwd, timeout=timeout)
+
+
+def _leftovers(root: Path) -> list[str]:
+    """Temporaries or staging folders a failed (or finished) write left behind."""
+    return sorted(str(p) for p in root.rglob(".*") if p.name.endswith((".tmp", ".staging"))
+                  or ".staging-" in p.name)
+
+
+def _place(tmp: Path, kind: str) -> str:
+    """An output location of the given hostile kind, made under `tmp`."""
+    (tmp / "file").write_text("x")
+    if kind == "a file":
+        return str(tmp / "file")
+    if kind == "under a file":
+        return str(tmp / "file" / "out")
+    if kind == "a link to a file":
+        (tmp / "lnk").symlink_to(tmp / "file")
+        return str(tmp / "lnk")
+    if kind == "a dangling link":
+        (tmp / "dangling").symlink_to(tmp / "nowhere")
+        return str(tmp / "dangling")
+    if kind == "a link loop":
+        (tmp / "l1").symlink_to(tmp / "l2")
+        (tmp / "l2").symlink_to(tmp / "l1")
+        return str(tmp / "l1" / "out")
+    if kind == "a fifo":
+        os.mkfifo(tmp / "fifo")
+        return str(tmp / "fifo")
+    if kind == "a device":
+        return os.devnull
+    if kind == "a name too long":
+        return str(tmp / ("n" * 260) / "out")
+    if kind == "an output name taken by a folder":
+        (tmp / "out" / "fade.wgsl").mkdir(parents=True)
+        (tmp / "out" / "files").write_text("not a folder")  # (variants writes files/...)
+        return str(tmp / "out")
+    if kind == "a newline in the name":
+        return str(tmp / "new\nline")
+    if kind == "a link to a folder":
+        (tmp / "real").mkdir()
+        (tmp / "to_real").symlink_to(tmp / "real")
+        return str(tmp / "to_real")
+    raise ValueError(kind)
+
+
+PLACES = ["a file", "under a file", "a link to a file", "a dangling link", "a link loop", "a fifo", "a device",
+          "a name too long", "an output name taken by a folder", "a newline in the name", "a link to a folder"]
+OK_PLACES = {"a newline in the name", "a link to a folder"}
+
+
+@pytest.mark.parametrize("kind", PLACES)
+@pytest.mark.parametrize("command", ["compile", "variants", "crossval"])
+def test_hostile_output_location(tmp_path: Path, kind: str, command: str) -> None:
+    place = _place(tmp_path, kind)
+    args = {"compile": ["compile", FADE, "-o", place],
+            "variants": ["variants", FADE, "-t", "glsl330,wgsl", "--no-validate", "--no-cache", "-o", place],
+            "crossval": ["crossval", FADE, "--backend", "numpy", "--size", "4", "--images", place]}[command]
+    before = _contents(tmp_path)
+    r = shaderkit(*args)
+    assert r.returncode in (0, 1), (r.returncode, r.stderr)
+    assert "internal error" not in r.stderr and "Traceback" not in r.stderr, r.stderr
+    assert _leftovers(tmp_path) == []
+    if kind in OK_PLACES or (command == "crossval" and kind == "an output name taken by a folder"):
+        assert r.returncode == 0, r.stderr  # (crossval's image names don't collide with these)
+        return
+    assert r.returncode == 1, r.stderr
+    assert "cannot write" in r.stderr, r.stderr
+    assert _contents(tmp_path) == before, "a refused output changed the folder"
+
+
+def _contents(root: Path) -> dict[str, object]:
+    """Every path under `root`: a file's bytes, a link's target, or "folder"."""
+    out: dict[str, object] = {}
+    for p in root.rglob("*"):
+        if p.is_symlink():
+            out[str(p)] = os.readlink(p)
+        elif p.is_file():
+            out[str(p)] = p.read_bytes()
+        else:
+            out[str(p)] = "folder" if p.is_dir() else "other"
+    return out
+
+
+def test_concurrent_compiles_into_one_folder_write_whole_files(tmp_path: Path) -> None:
+    """Four `compile`s of different effects into one folder at once, a few rounds: every run
+    succeeds, every file is exactly what a compile alone writes, nothing is left over."""
+    groups = [["fade.py", "toon.py"], ["melt.py"], ["outline.py", "noise.py"], ["jelly.py", "lighting.py"]]
+    reference = tmp_path / "reference"
+    for g in groups:
+        r = shaderkit("compile", *[str(REPO / "library" / n) for n in g], "-o", str(reference))
+        assert r.returncode == 0, r.stderr
+    out = tmp_path / "out"
+    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    for _ in range(3):
+        procs = [subprocess.Popen([sys.executable, "-m", "shaderkit.cli", "compile",
+                                   *[str(REPO / "library" / n) for n in g], "-o", str(out)],
+                                  cwd=REPO, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+                 for g in groups]
+        errs = [p.communicate(timeout=300)[1] for p in procs]
+        assert [p.returncode for p in procs] == [0] * len(groups), errs
+    assert sorted(p.name for p in out.iterdir()) == sorted(p.name for p in reference.iterdir())
+    for p in reference.iterdir():
+        assert (out / p.name).read_bytes() == p.read_bytes(), p.name
+    assert _leftovers(tmp_path) == []
+
+
+def test_concurrent_variant_builds_into_one_folder_leave_a_consistent_manifest(tmp_path: Path) -> None:
+    import json
+
+    out = tmp_path / "out"
+    narrowings = [["--option", "MASK=0"], ["--option", "MASK=1,2"], ["--option", "CURVED=false"]]
+    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    for _ in range(3):
+        procs = [subprocess.Popen([sys.executable, "-m", "shaderkit.cli", "variants", str(REPO / "library" / "crt.py"),
+                                   "-t", "glsl330,wgsl", "--no-validate", "--no-cache", *n, "-o", str(out)],
+                                  cwd=REPO, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+                 for n in narrowings]
+        errs = [p.communicate(timeout=300)[1] for p in procs]
+        assert [p.returncode for p in procs] == [0] * len(narrowings), errs
+        m = json.loads((out / "manifest.json").read_text())
+        named = {r["path"] for e in m["effects"] for v in e["variants"] for recs in v["files"].values() for r in recs}
+        present = {str(p.relative_to(out)) for p in out.rglob("*") if p.is_file()} - {"manifest.json"}
+        assert named == present
+    assert _leftovers(tmp_path) == []
+
+
+def _children(root: int) -> int:
+    kids: dict[int, list[int]] = {}
+    for p in os.listdir("/proc"):
+        if p.isdigit():
+            try:
+                with open(f"/proc/{p}/stat") as f:
+                    kids.setdefault(int(f.read().rsplit(")", 1)[1].split()[1]), []).append(int(p))
+            except (OSError, ValueError, IndexError):
+                continue
+    n, todo = 0, list(kids.get(root, []))
+    while todo:
+        q = todo.pop()
+        n += 1
+        todo.extend(kids.get(q, []))
+    return n
+
+
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="watches the process tree through /proc")
+@pytest.mark.parametrize("moment", ["check while glslang runs", "crossval after its first row",
+                                    "variants while its workers validate", "variants -j 1 mid-build"])
+def test_interrupt_at_a_moment(tmp_path: Path, moment: str, require_tool) -> None:
+    require_tool("glslangValidator")
+    parallax = str(REPO / "library" / "parallax.py")
+    args = {"check while glslang runs": ["check", parallax],
+            "crossval after its first row": ["crossval", parallax, "--backend", "numpy", "--size", "32"],
+            "variants while its workers validate": ["variants", parallax, "-t", "glsl330,wgsl", "--no-cache", "-j",
+                                                    "2", "-o", str(tmp_path / "out")],
+            "variants -j 1 mid-build": ["variants", parallax, "-t", "glsl330", "--no-cache", "-j", "1", "-o",
+                                        str(tmp_path / "out")]}[moment]
+    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    p = subprocess.Popen([sys.executable, "-m", "shaderkit.cli", *args], cwd=REPO, env=env, text=True,
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True)
+    lines: list[str] = []
+    reader = threading.Thread(target=lambda: lines.extend(iter(p.stdout.readline, "")), daemon=True)
+    reader.start()
+    deadline = time.monotonic() + 60
+    while p.poll() is None and time.monotonic() < deadline:
+        if moment.startswith("crossval") and any(line.startswith("parallax") for line in lines):
+            break  # (a row: past the header, in the runs)
+        if not moment.startswith("crossval") and _children(p.pid) >= 1:
+            break
+        time.sleep(0.02)
+    time.sleep(0.2)
+    assert p.poll() is None, "it finished before the interrupt"
+    os.killpg(p.pid, signal.SIGINT)
+    p.wait(timeout=120)
+    reader.join(10)
+    err = p.stderr.read()
+    assert p.returncode == 130, err
+    assert "Traceback" not in err and "KeyboardInterrupt" not in err, err
+    assert err.strip().splitlines()[-1] == "shaderkit: interrupted", err
+    assert not (tmp_path / "out").exists()
+
+
+def _reindent(text: str, rng: random.Random, mix: bool) -> str:
+    """`text` with each 4-space indentation unit written as a tab or 4 spaces: one choice for
+    the whole file (`mix` False: Python accepts it) or a choice per line (often a TabError)."""
+    whole = rng.choice(["\t", "    "])
+    out = []
+    for line in text.split("\n"):
+        stripped = line.lstrip(" ")
+        units, rest = divmod(len(line) - len(stripped), 4)
+        unit = rng.choice(["\t", "    ", " \t", "\t    "[: rng.randint(1, 5)]]) if mix else whole
+        out.append(unit * units + " " * rest + stripped)
+    return "\n".join(out)
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_reindented_library_effects_are_judged_as_python_judges_them(seed: int) -> None:
+    """Every library effect with its indentation rewritten in tabs, or in a random mix of tabs
+    and spaces: accepted exactly when Python accepts it; a TabError is E001 at Python's line."""
+    from shaderkit.diagnostics import ShaderkitError
+    from shaderkit.frontend.parser import parse_module
+
+    rng = random.Random(seed)
+    for path in sorted((REPO / "library").glob("*.py")):
+        for mix in (False, True):
+            text = _reindent(path.read_text(), rng, mix)
+            try:
+                compile(text, str(path), "exec")
+                python = None
+            except SyntaxError as e:
+                python = e
+            try:
+                parse_module(text, str(path))
+                ours = None
+            except ShaderkitError as e:
+                ours = e.diagnostics[0]
+            assert (python is None) == (ours is None), (path.name, mix, python, ours)
+            if isinstance(python, TabError):
+                assert "tabs and spaces" in ours.message and ours.span.line == python.lineno, (path.name, ours)
+
+
+def test_every_library_effect_with_a_bom_gives_the_same_outputs() -> None:
+    for path in sorted((REPO / "library").glob("*.py")):
+        text = path.read_text()
+        plain, bom = load_source(text, str(path)), load_source("\ufeff" + text, str(path))
+        for t in ("glsl330", "wgsl", "numpy"):
+            assert [o.emitted.text for o in plain.outputs(t)] == [o.emitted.text for o in bom.outputs(t)], path
