@@ -139,9 +139,33 @@ MUTANTS = settings(deadline=None, suppress_health_check=[HealthCheck.too_slow, H
 def assert_mutant_as_lark_does(m: Mutant) -> None:
     src = m.text if m.text.endswith("\n") else m.text + "\n"
     if "\x00" not in src:  # (parse_module refuses NUL before lexing)
+        if tab_error_before_lark_differs(src):
+            return
         assert_same_tokens(src)
     ours, lark = parse_both(m.text, m.path)
     assert ours == lark
+
+
+def tab_error_before_lark_differs(src: str) -> bool:
+    """Where our lexer stops with Python's TabError, lark's indenter (a tab is 8 columns, no
+    second measure) goes on: there Python is the reference. The tokens before it are lark's,
+    Python refuses the text too, and the diagnostic says so; True if this was such a text."""
+    from shaderkit.frontend.lexer import InconsistentTabs
+
+    lexer, _ = parser._fast()
+    tokens = parser._lexed(lexer, src)
+    if not (tokens and isinstance(tokens[-1], parser._LexerError) and isinstance(tokens[-1].error, InconsistentTabs)):
+        return False
+    theirs, _ = _outcome(parser._parser().lex(src))
+    ours = [_fields(t) for t in tokens[:-1]]
+    assert ours == theirs[: len(ours)]
+    with pytest.raises(SyntaxError):  # (TabError, or an error Python meets first)
+        compile(src, "effect.py", "exec")
+    with pytest.raises(ShaderkitError) as e:
+        parser._MODULE_CACHE.clear()
+        parser.parse_module(src, "effect.py")
+    assert e.value.diagnostics[0].code == "E001"
+    return True
 
 
 @settings(MUTANTS)
