@@ -46,19 +46,20 @@ def assert_consistent(out: Path) -> None:
         assert hashlib.sha256((out / rel).read_bytes()).hexdigest() == sha, rel
 
 
+def _write(result, out: Path, errors: list[BaseException]) -> None:
+    try:
+        write_build(result, out)
+    except BaseException as e:  # noqa: BLE001 - reported by the test
+        errors.append(e)
+
+
 def test_threads_writing_one_folder_leave_a_consistent_manifest(tmp_path: Path) -> None:
     results = _results()
     out = tmp_path / "out"
     for r in range(ROUNDS):
         errors: list[BaseException] = []
 
-        def write(k: int) -> None:
-            try:
-                write_build(results[(k + r) % 2], out)
-            except BaseException as e:  # noqa: BLE001 - reported below
-                errors.append(e)
-
-        threads = [threading.Thread(target=write, args=(k,)) for k in range(4)]
+        threads = [threading.Thread(target=_write, args=(results[(k + r) % 2], out, errors)) for k in range(4)]
         for t in threads:
             t.start()
         for t in threads:
@@ -85,3 +86,27 @@ def test_processes_writing_one_folder_leave_a_consistent_manifest(tmp_path: Path
             p.join(120)
         assert [p.exitcode for p in procs] == [0, 0, 0]
         assert_consistent(out)
+
+
+def test_a_build_waits_for_the_one_holding_the_folder(tmp_path: Path) -> None:
+    """The lock is a real OS lock another process sees: `compile` into a folder this test holds
+    says it waits, writes nothing until the folder is released, then finishes."""
+    import os
+    import subprocess
+    import sys
+    import time
+
+    from shaderkit.files import locked_folder
+
+    out = tmp_path / "out"
+    with locked_folder(out):
+        p = subprocess.Popen([sys.executable, "-m", "shaderkit.cli", "compile", str(REPO / "library" / "fade.py"),
+                              "-o", str(out), "-t", "wgsl"], cwd=REPO, env={**os.environ, "PYTHONPATH": str(REPO)},
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        first = p.stderr.readline()  # (blocks until it says something)
+        assert "waiting for another build into" in first, first
+        time.sleep(0.5)
+        assert p.poll() is None and list(out.iterdir()) == []
+    _, err = p.communicate(timeout=120)
+    assert p.returncode == 0, err
+    assert sorted(x.name for x in out.iterdir()) == ["fade.reflect.json", "fade.wgsl"]
