@@ -12,9 +12,9 @@ Written layout (`write_build`):
     DIR/manifest.json
     DIR/files/<output name, its sha256[:16] before the extension>   e.g. relief.shade.glsl330.3f2a…c1.frag
 Every distinct text is stored once; variants whose code is identical share the file.
-Everything is written to a staging folder first and moved into place only when the whole build
-succeeded; `manifest.json` is replaced last, so a reader never sees a manifest naming a file
-that is not there.
+Everything is written to temporaries first and renamed into place only when all of them were
+written; `manifest.json` is replaced last, so a reader never sees a manifest naming a file
+that is not there, and builds into one folder take turns (an OS lock on the folder).
 """
 
 from __future__ import annotations
@@ -22,8 +22,6 @@ from __future__ import annotations
 import hashlib
 import json
 import os
-import shutil
-import tempfile
 import time
 from collections.abc import Callable, Mapping, Sequence
 from concurrent.futures import FIRST_COMPLETED, Executor, Future, wait
@@ -36,6 +34,7 @@ from shaderkit.api import Effect
 from shaderkit.compiler import load_modules, option_decls
 from shaderkit.diagnostics import Diagnostic, ShaderkitError, Span
 from shaderkit.emit import Output
+from shaderkit.files import locked_folder, write_all
 from shaderkit.frontend.modules import ModuleSet
 from shaderkit.ir.nodes import Program
 from shaderkit.variants.cache import VariantCache, cache_key
@@ -179,6 +178,7 @@ class BuildStats:
     cache_hits: int = 0
     cache_misses: int = 0
     cache_corrupt: int = 0
+    workers: int = 0  # worker processes started (0: none, or the caller's executor)
     seconds: float = 0.0
 
     def to_json(self) -> dict:
@@ -243,28 +243,115 @@ def _mp_context() -> BaseContext:
     return multiprocessing.get_context("spawn")
 
 
+# A worker's memory once it has validated both kinds (a forked interpreter with the compiler,
+# glslangValidator's pipes, wgpu's naga device): measured ~55 MB resident, ~25 MB of it its own
+# (library/parallax.py, -j 4 against -j 1), doubled for larger effects. `-j` is capped so that
+# the workers fit in half the memory available when the pool starts (docs/variants.md).
+WORKER_MEMORY = 128 * 2**20
+
+
+def available_memory() -> int | None:
+    """Bytes of memory available now (Linux: MemAvailable, and a cgroup v2 limit if lower);
+    None where it can't be read, and then nothing is capped."""
+    found: list[int] = []
+    try:
+        with open("/proc/meminfo", encoding="ascii") as f:
+            for line in f:
+                if line.startswith("MemAvailable:"):
+                    found.append(int(line.split()[1]) * 1024)
+                    break
+    except (OSError, ValueError, IndexError):
+        pass
+    try:
+        with open("/sys/fs/cgroup/memory.max", encoding="ascii") as f:
+            limit = f.read().strip()
+        if limit != "max":
+            with open("/sys/fs/cgroup/memory.current", encoding="ascii") as f:
+                found.append(max(0, int(limit) - int(f.read().strip())))
+    except (OSError, ValueError):
+        pass
+    if not found:
+        try:
+            found.append(os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE"))
+        except (AttributeError, ValueError, OSError):
+            return None
+    return min(found)
+
+
+def memory_cap(requested: int, available: int | None = None) -> int:
+    """`requested` workers, at most as many as fit in half of `available` (default: now)."""
+    available = available_memory() if available is None else available
+    if available is None:
+        return requested
+    return max(1, min(requested, available // 2 // WORKER_MEMORY))
+
+
+def _ignore_sigint() -> None:
+    """Each worker's initializer: Ctrl-C goes to the whole process group, and it is the main
+    process that handles it (cancels what is queued, prints one line, exits 130); a worker
+    would only print a KeyboardInterrupt traceback."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _copy_outcome(outer: Future, inner: Future) -> None:
+    if inner.cancelled():
+        outer.cancel()
+    elif inner.exception() is not None:
+        outer.set_exception(inner.exception())
+    else:
+        outer.set_result(inner.result())
+
+
 class _LazyPool(Executor):
-    """A ProcessPoolExecutor started on the first submit, so a fully cached build starts no
-    processes."""
+    """A ProcessPoolExecutor of at most `workers` processes that starts no more processes than
+    it has tasks: tasks are held until there are `workers` of them (then the pool starts with
+    `workers`) or until `start()` (then with one per task held). A fully cached build starts
+    none. (`ProcessPoolExecutor` with fork starts all its processes on the first submit.)"""
 
     def __init__(self, workers: int):
         self.workers = workers
+        self.started = 0  # processes the pool was started with
         self._pool: Executor | None = None
+        self._held: list[tuple[Future, Callable, tuple, dict]] = []
 
     def submit(self, fn, /, *args, **kwargs) -> Future:  # type: ignore[override]
+        if self._pool is not None:
+            return self._pool.submit(fn, *args, **kwargs)
+        f: Future = Future()
+        self._held.append((f, fn, args, kwargs))
+        if len(self._held) >= self.workers:
+            self.start()
+        return f
+
+    def start(self) -> None:
+        """Start the pool for the tasks held (if any) and hand them over."""
+        if not self._held:
+            return
         if self._pool is None:
             from concurrent.futures import ProcessPoolExecutor
 
-            self._pool = ProcessPoolExecutor(max_workers=self.workers, mp_context=_mp_context())
-        return self._pool.submit(fn, *args, **kwargs)
+            self.started = min(self.workers, len(self._held))
+            self._pool = ProcessPoolExecutor(max_workers=self.started, mp_context=_mp_context(),
+                                             initializer=_ignore_sigint)
+        held, self._held = self._held, []
+        for f, fn, args, kwargs in held:
+            if f.set_running_or_notify_cancel():
+                inner = self._pool.submit(fn, *args, **kwargs)
+                inner.add_done_callback(lambda i, f=f: _copy_outcome(f, i))
 
     def shutdown(self, wait: bool = True, *, cancel_futures: bool = False) -> None:
+        held, self._held = self._held, []
+        for f, *_ in held:
+            f.cancel()
         if self._pool is not None:
             self._pool.shutdown(wait=wait, cancel_futures=cancel_futures)
 
 
 def default_executor(jobs: int | None) -> Executor:
-    n = jobs if jobs is not None else (os.cpu_count() or 1)
+    """`jobs` workers (default: the CPUs), capped by memory (`memory_cap`); 1: this process."""
+    n = memory_cap(jobs if jobs is not None else (os.cpu_count() or 1))
     return SerialExecutor() if n <= 1 else _LazyPool(n)
 
 
@@ -406,7 +493,7 @@ def build_many(effects: Sequence[tuple[EffectSource, Sequence[Mapping[str, objec
     # 2. compile what missed; hand each distinct text to the executor (in batches) as soon as it exists
     own_executor = executor is None
     ex = executor if executor is not None else default_executor(jobs)
-    workers = jobs or getattr(ex, "workers", None) or getattr(ex, "_max_workers", None) or os.cpu_count() or 1
+    workers = getattr(ex, "workers", None) or jobs or getattr(ex, "_max_workers", None) or os.cpu_count() or 1
     to_compile = sum(1 for vb in builds if not all(vb.from_cache.get(t) for t in targets))
     batcher = _Batcher(ex, workers, to_compile)
     units: dict[tuple[str, str | None, str], _Unit] = {}
@@ -465,6 +552,8 @@ def build_many(effects: Sequence[tuple[EffectSource, Sequence[Mapping[str, objec
                 else:
                     settle(u, [])
         batcher.flush()
+        if isinstance(ex, _LazyPool):
+            ex.start()  # the tasks it held back, with no more processes than there are of them
         # 3. collect validation results as they finish
         while batcher.pending:
             done, _ = wait(list(batcher.pending), return_when=FIRST_COMPLETED)
@@ -484,6 +573,7 @@ def build_many(effects: Sequence[tuple[EffectSource, Sequence[Mapping[str, objec
         if own_executor:
             ex.shutdown(wait=True, cancel_futures=True)
         progress.finish()
+    stats.workers = getattr(ex, "started", 0) if isinstance(ex, _LazyPool) else 0
 
     # 4. validation verdicts back to every variant that shares a text; cache what is clean
     diagnostics.extend(compile_errors)
@@ -599,8 +689,13 @@ def _files_of(old_manifest: Path) -> set[str]:
 def write_build(result: BuildResult, out_dir: str | Path,
                 extra_files: Mapping[str, str] | None = None,
                 packages: Mapping[str, Mapping[str, str]] | None = None,
-                warn: Callable[[str], None] | None = None) -> Path:
+                warn: Callable[[str], None] | None = None,
+                waiting: Callable[[], object] | None = None) -> Path:
     """Write `result` (which must be ok) into `out_dir`; returns the manifest's path.
+
+    Builds into one folder take turns (an OS lock on it, `shaderkit.files.locked_folder`;
+    `waiting` is called if another holds it). Every file is written or none: a folder that
+    can't be written raises `shaderkit.files.OutputError`.
 
     `extra_files` are more files (relative path -> text), e.g. the packages; `packages` says which
     package file belongs to which effect, for the manifest.
@@ -621,33 +716,18 @@ def write_build(result: BuildResult, out_dir: str | Path,
     files["manifest.json"] = json_text(manifest(result, packages), depth=4)  # one line per variant
     data = {rel: text.encode("utf-8") for rel, text in files.items()}
 
-    exists = out.is_dir()
-    # a rebuild only touches what changed (a warm rebuild writes nothing at all)
-    changed = {rel: b for rel, b in data.items() if not (exists and _holds(out / rel, b))}
-    stale = (_files_of(out / "manifest.json") - set(data)) if exists else set()
-    if not changed and not stale:
-        return out / "manifest.json"
-    out.parent.mkdir(parents=True, exist_ok=True)
-    staging = Path(tempfile.mkdtemp(prefix=f".{out.name}.staging-", dir=out.parent))
-    try:
-        for rel, b in changed.items():
-            p = staging / rel
-            p.parent.mkdir(parents=True, exist_ok=True)
-            p.write_bytes(b)
-        if not exists:
-            try:
-                os.rename(staging, out)  # the whole folder appears at once
-                return out / "manifest.json"
-            except OSError:
-                pass  # someone created it meanwhile: fall back to moving file by file
-        for rel in changed:
-            if rel == "manifest.json":
-                continue
-            dest = out / rel
-            dest.parent.mkdir(parents=True, exist_ok=True)
-            os.replace(staging / rel, dest)  # content-addressed names: replacing is harmless
-        if "manifest.json" in changed:
-            os.replace(staging / "manifest.json", out / "manifest.json")  # last: it names only present files
+    # one build at a time into a folder: the lock covers reading the old manifest (what is
+    # stale) through the last rename, so concurrent builds can't prune each other's files
+    with locked_folder(out, waiting):
+        old = _files_of(out / "manifest.json")
+        # a rebuild only touches what changed (a warm rebuild writes nothing at all)
+        changed = {out / rel: b for rel, b in data.items() if rel != "manifest.json" and not _holds(out / rel, b)}
+        if not _holds(out / "manifest.json", data["manifest.json"]):
+            changed[out / "manifest.json"] = data["manifest.json"]  # last: it names only present files
+        stale = old - set(data)
+        if not changed and not stale:
+            return out / "manifest.json"
+        write_all(changed, public=True)  # every file or none (OutputError: none)
         for rel in stale:
             try:
                 (out / rel).unlink()
@@ -656,10 +736,7 @@ def write_build(result: BuildResult, out_dir: str | Path,
             except OSError as e:
                 if warn:
                     warn(f"cannot remove stale {out / rel}: {e}")
-        return out / "manifest.json"
-    finally:
-        if staging.exists():
-            shutil.rmtree(staging, ignore_errors=True)
+    return out / "manifest.json"
 
 
 def _holds(path: Path, data: bytes) -> bool:
