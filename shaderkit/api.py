@@ -130,6 +130,10 @@ class Effect:
         "glsl" (the emitted GLSL on OpenGL through moderngl) or "wgsl" (the emitted WGSL on
         WebGPU through wgpu). Bad arguments raise `shaderkit.runtime.npshader.ShaderInputError`.
         """
+        if not isinstance(backend, str) or backend not in ("numpy", "glsl", "wgsl"):
+            from shaderkit.runtime.npshader import ShaderInputError
+
+            raise ShaderInputError(f"backend must be 'numpy', 'glsl' or 'wgsl', got {backend!r}")
         if backend == "numpy":
             from shaderkit.runtime.numpy_runner import run_numpy
 
@@ -142,7 +146,7 @@ class Effect:
             from shaderkit.runtime.webgpu import run_webgpu
 
             return run_webgpu(self.program, entry, inputs, uniforms, textures, grid)
-        raise ValueError(f"unknown backend {backend!r}: use 'numpy', 'glsl' or 'wgsl'")
+        raise AssertionError(backend)  # pragma: no cover  (checked above)
 
 
 def load(path: str | Path, options: dict[str, object] | None = None, include: list[str] | None = None) -> Effect:

@@ -42,10 +42,12 @@ from shaderkit.diagnostics import NO_SPAN, Diagnostic, ShaderkitError
 from shaderkit.ir import nodes as ir
 from shaderkit.ir.types import Kind
 from shaderkit.runtime.inputs import Prepared, prepare, rgba
+from shaderkit.runtime.limits import DeviceLimits, check_textures, texture_sizes
 from shaderkit.runtime.textures import mip_chain
+from shaderkit.runtime.tiling import run_fragment_tiled, run_lanes_batched
 from shaderkit.runtime.uniforms import pack_block
 
-__all__ = ["GlUnavailable", "available", "describe", "driver_diagnostics", "run_gl", "unavailable_reason"]
+__all__ = ["GlUnavailable", "available", "describe", "driver_diagnostics", "limits", "run_gl", "unavailable_reason"]
 
 DRIVER_CODE = "E903"  # the OpenGL driver rejected emitted (or harness) GLSL
 
@@ -178,6 +180,17 @@ def describe() -> str:
     with _GL.current() as ctx:
         info = ctx.info
     return f"OpenGL: {info['GL_RENDERER']} / {info['GL_VERSION']}"
+
+
+@functools.cache
+def limits() -> DeviceLimits:
+    """The driver's size limits (`shaderkit.runtime.limits`): a texture, a render target and
+    its viewport share one per-side bound here."""
+    with _GL.current() as ctx:
+        info = ctx.info
+    side = min(int(info["GL_MAX_TEXTURE_SIZE"]), int(info["GL_MAX_RENDERBUFFER_SIZE"]),
+               *(int(d) for d in info["GL_MAX_VIEWPORT_DIMS"]))
+    return DeviceLimits("glsl", describe(), side)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -449,8 +462,10 @@ def run_gl(
         raise GlUnavailable("glsl330 has no compute stage; compute entries run on NumPy and WebGPU")
     # Made current around each run: another moderngl context in the process (a renderer's, a
     # test's) takes over the thread's current context when it is created or entered.
+    lim = limits()  # textures over the driver's size are refused, larger targets tiled
+    check_textures(texture_sizes(prep.textures), lim)
     with _GL.current():
         if stage is ir.Stage.VERTEX:
-            return _run_vertex(program, entry, prep)
-        return _run_fragment(program, entry, prep)
+            return run_lanes_batched(prep, lim.batch_lanes(), lambda p: _run_vertex(program, entry, p))
+        return run_fragment_tiled(prep, lim.tile_side(), lambda p: _run_fragment(program, entry, p))
 

@@ -15,6 +15,7 @@ columns here. A tuple of tuples is taken as columns, the IR's (and the declared 
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
@@ -24,10 +25,11 @@ import numpy as np
 from shaderkit.ir import nodes as ir
 from shaderkit.ir.types import StructType, Type, array_shape, component_kind
 from shaderkit.runtime import npshader as sk
-from shaderkit.runtime.npshader import ShaderInputError, Texture
+from shaderkit.runtime.limits import check_memory
+from shaderkit.runtime.npshader import ShaderInputError, Texture, as_array, check_range
 
-__all__ = ["Checked", "Interface", "Prepared", "ShaderInputError", "check_call", "entry_discards", "interface",
-           "prepare", "rgba"]
+__all__ = ["Checked", "Interface", "Prepared", "ShaderInputError", "check_call", "check_entry", "check_grid",
+           "entry_discards", "interface", "prepare", "rgba"]
 
 
 # ---------------------------------------------------------------------------------------------
@@ -67,6 +69,48 @@ def _instance_for(key: str, uniforms: dict[str, str]) -> str | None:
     return None
 
 
+_GRID_MAX = 2**31 - 1  # a side no driver or array index goes beyond
+
+
+def check_entry(entry: Any) -> str:
+    """`entry` is an entry point's name."""
+    if not isinstance(entry, str):
+        raise ShaderInputError(f"entry must be an entry point's name (str), got {type(entry).__name__} {entry!r}")
+    return entry
+
+
+def _mapping(value: Any, what: str, form: str) -> dict[str, Any]:
+    """A `{name: value}` argument (None: empty), keys checked to be names."""
+    if value is None:
+        return {}
+    if not isinstance(value, Mapping):
+        raise ShaderInputError(f"{what} must be a dict {form}, got {type(value).__name__}")
+    for k in value:
+        if not isinstance(k, str):
+            raise ShaderInputError(f"{what}: keys are names (str), got {type(k).__name__} {k!r}")
+    return dict(value)
+
+
+def check_grid(grid: Any) -> tuple[int, ...] | None:
+    """`grid` as a tuple of whole, non-negative sizes (a float is refused, never truncated)."""
+    if grid is None:
+        return None
+    if isinstance(grid, np.ndarray) and grid.ndim == 1:
+        grid = grid.tolist()
+    if not isinstance(grid, (tuple, list)):
+        raise ShaderInputError(f"grid must be a tuple of sizes, (H, W), (N,) or (X, Y, Z), got {type(grid).__name__} "
+                               f"{grid!r}")
+    out = []
+    for g in grid:
+        if isinstance(g, (bool, np.bool_)) or not isinstance(g, (int, np.integer)):
+            raise ShaderInputError(f"grid {tuple(grid)!r}: sizes must be whole numbers (int), got "
+                                   f"{type(g).__name__} {g!r}")
+        if not 0 <= int(g) <= _GRID_MAX:
+            raise ShaderInputError(f"grid {tuple(grid)!r}: each size must be in 0 .. {_GRID_MAX}, got {int(g)}")
+        out.append(int(g))
+    return tuple(out)
+
+
 def _common_lead(
     entry: str, arrays: dict[str, np.ndarray], fields: dict[str, Any], grid: tuple[int, ...] | None
 ) -> tuple[int, ...]:
@@ -75,7 +119,7 @@ def _common_lead(
     if grid is not None:
         if len(grid) not in (1, 2):
             raise ShaderInputError(f"grid must be (N,) or (H, W) for this entry, got {tuple(grid)}")
-        candidates = {tuple(int(g) for g in grid)}
+        candidates = {tuple(grid)}
     for k, a in arrays.items():
         shape = tuple(fields[k]["shape"])
         cands = _lead_candidates(a, shape)
@@ -133,8 +177,12 @@ def check_call(
     """Check a call of `entry` against its interface `meta` (an `ENTRY_POINTS` entry) and the
     uniform blocks `blocks` (`UNIFORM_BLOCKS`); raise `ShaderInputError` naming what was
     expected and what was given."""
+    check_entry(entry)
     stage = meta["stage"]
-    given = dict(inputs or {})
+    given = _mapping(inputs, "inputs", "{field: array}")
+    uniforms = _mapping(uniforms, "uniforms", "{field: value} or {block: {field: value}}")
+    textures = _mapping(textures, "textures", "{texture: (H, W, C) array}")
+    grid = check_grid(grid)
     fields = meta["inputs"]
     accepted = {k for k, f in fields.items() if not f.get("computed")}
     for k in given:
@@ -151,7 +199,8 @@ def check_call(
     arrays: dict[str, np.ndarray] = {}
     for k, v in given.items():
         f = fields[k]
-        a = np.asarray(v)
+        a = as_array(v, f"stage input {k!r}")
+        check_range(a, f["type"], f["kind"], f"stage input {k!r}")
         if not _kind_ok(a, f["kind"]):
             raise ShaderInputError(
                 f"stage input {k!r}: expected {f['type']} ({f['kind']} components), got dtype {a.dtype}"
@@ -165,17 +214,31 @@ def check_call(
         wgs = meta.get("workgroup_size", (1, 1, 1))
         if any(int(g) % int(s) for g, s in zip(grid, wgs, strict=True)):
             raise ShaderInputError(f"grid {tuple(grid)} is not a multiple of the workgroup size {tuple(wgs)}")
-        lead: tuple[int, ...] = (int(grid[2]), int(grid[1]), int(grid[0]))
-        call_grid: tuple[int, ...] | None = tuple(int(g) for g in grid)
+        lead: tuple[int, ...] = (grid[2], grid[1], grid[0])
+        call_grid: tuple[int, ...] | None = grid
+        _check_run_memory(entry, meta, lead, grid)
     else:
         lead = _common_lead(entry, arrays, fields, grid)
+        _check_run_memory(entry, meta, lead, grid)
         n = int(np.prod(lead))
         for k, a in arrays.items():
             shape = tuple(fields[k]["shape"])
             flat[k] = np.ascontiguousarray(a.reshape((n,) + shape), dtype=_np_dtype(fields[k]["kind"]))
         call_grid = lead if (stage == "fragment" and len(lead) == 2) else None
-    return Checked(lead, flat, call_grid, _check_uniforms(entry, meta, blocks, dict(uniforms or {})),
-                   _check_textures(entry, meta, dict(textures or {})))
+    return Checked(lead, flat, call_grid, _check_uniforms(entry, meta, blocks, uniforms),
+                   _check_textures(entry, meta, textures))
+
+
+def _components(spec: dict[str, Any]) -> int:
+    return math.prod(spec["shape"]) if spec["shape"] else 1
+
+
+def _check_run_memory(entry: str, meta: dict[str, Any], lead: tuple[int, ...], grid: tuple[int, ...] | None) -> None:
+    """The run's estimated footprint against the memory limit, before anything is allocated."""
+    per_lane = 4 + sum(_components(f) for f in meta["inputs"].values()) + sum(
+        _components(f) for f in meta["outputs"].values())
+    what = f"entry {entry!r}" + (f" with grid {grid}" if grid is not None else f" over {_shape_text(lead)} lanes")
+    check_memory(what, math.prod(lead), per_lane)
 
 
 def _check_uniforms(entry: str, meta: dict[str, Any], blocks: dict[str, Any],
@@ -184,10 +247,13 @@ def _check_uniforms(entry: str, meta: dict[str, Any], blocks: dict[str, Any],
     per_instance: dict[str, dict[str, Any]] = {inst: {} for inst in meta["uniforms"]}
     for k, v in uniforms.items():
         inst = _instance_for(k, meta["uniforms"])
-        if inst is not None and isinstance(v, dict):
-            per_instance[inst].update(v)
-            continue
         owners = [i for i, b in meta["uniforms"].items() if k in blocks[b]["fields"]]
+        if inst is not None and isinstance(v, Mapping):
+            per_instance[inst].update(_mapping(v, f"uniforms[{k!r}]", "{field: value}"))
+            continue
+        if inst is not None and not owners:
+            raise ShaderInputError(f"uniforms[{k!r}]: block {k!r} takes a dict {{field: value}}, "
+                                   f"got {type(v).__name__}")
         if not owners:
             known = sorted({f for b in meta["uniforms"].values() for f in blocks[b]["fields"]})
             raise ShaderInputError(
@@ -216,10 +282,10 @@ def _check_textures(entry: str, meta: dict[str, Any], textures: dict[str, Any]) 
                 f"entry {entry!r} samples no texture {k!r}; its textures: {', '.join(tex_meta) or 'none'}"
             )
         if not isinstance(v, Texture):
-            a = np.asarray(v)
-            if a.ndim != 3 or not 1 <= a.shape[-1] <= 4 or a.dtype.kind != "f":
+            a = as_array(v, f"texture {k!r}")
+            if a.ndim != 3 or not 1 <= a.shape[-1] <= 4 or a.dtype.kind != "f" or 0 in a.shape:
                 raise ShaderInputError(
-                    f"texture {k!r}: expected a float (H, W, C) array with C in 1..4, "
+                    f"texture {k!r}: expected a float (H, W, C) array with H, W >= 1 and C in 1..4, "
                     f"got {a.dtype} {_shape_text(a.shape)}"
                 )
         bound[inst] = v
@@ -286,6 +352,7 @@ class Interface:
 
 def interface(program: ir.Program, entry: str) -> Interface:
     """The interface of `entry` built from the IR, field for field what the NumPy backend emits."""
+    check_entry(entry)
     try:
         e = program.entry(entry)
     except KeyError:

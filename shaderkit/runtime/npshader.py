@@ -1201,18 +1201,56 @@ def lane_count(n: int | None, grid: tuple[int, ...] | None, *inputs: Any) -> int
 
 
 def check_kind(value: np.ndarray, type_name: str, kind: str, what: str, lenient: bool = False) -> None:
+    """Refuse a dtype of another kind (`lenient`, for uniforms: integers for a float, and an
+    integer of either signedness for an int or uint, whose range `check_range` then checks)."""
     ok = value.dtype.kind == _KIND_CHARS[kind]
     if not ok and lenient and kind == "float" and value.dtype.kind in "iu":
         ok = True
+    if not ok and lenient and kind in ("int", "uint") and value.dtype.kind in "iu":
+        ok = True
     if not ok:
         raise ShaderInputError(f"{what}: expected {type_name} ({kind} components), got dtype {value.dtype}")
+
+
+INT_RANGES: dict[str, tuple[int, int]] = {"int": (-(2**31), 2**31 - 1), "uint": (0, 2**32 - 1)}
+
+
+def check_range(value: np.ndarray, type_name: str, kind: str, what: str) -> None:
+    """Refuse integers that don't fit the 32-bit `kind` (a cast would wrap them silently)."""
+    if kind not in INT_RANGES or value.size == 0:
+        return
+    lo, hi = INT_RANGES[kind]
+    if value.dtype.kind == "O":  # Python ints beyond int64
+        items = value.ravel().tolist()
+        if not all(isinstance(x, int) and not isinstance(x, bool) for x in items):
+            return  # not integers: check_kind says so
+        bad = next((x for x in items if not lo <= x <= hi), None)
+    elif value.dtype.kind in "iu":
+        if np.iinfo(value.dtype).min >= lo and np.iinfo(value.dtype).max <= hi:
+            return
+        mn, mx = int(value.min()), int(value.max())
+        bad = mn if mn < lo else mx if mx > hi else None
+    else:
+        return
+    if bad is not None:
+        raise ShaderInputError(f"{what} ({type_name}): {bad} does not fit a 32-bit {kind} ({lo} .. {hi})")
+
+
+def as_array(value: Any, what: str) -> np.ndarray:
+    """`np.asarray(value)`, with a ragged or non-numeric nesting reported against `what`."""
+    try:
+        return np.asarray(value)
+    except (ValueError, TypeError, OverflowError) as exc:
+        detail = str(exc).split(". ")[0]
+        raise ShaderInputError(f"{what}: expected an array of numbers, got {type(value).__name__} ({detail})") from None
 
 
 def as_input(value: Any, name: str, type_name: str, kind: str, shape: tuple[int, ...], n: int) -> np.ndarray:
     """A stage-input field as an exact-dtype `(n,) + shape` array, or a clear error."""
     if value is None:
         raise ShaderInputError(f"missing stage input {name!r} ({type_name}, shape {_shape_text((n,) + shape)})")
-    a = np.asarray(value)
+    a = as_array(value, f"stage input {name!r}")
+    check_range(a, type_name, kind, f"stage input {name!r}")
     check_kind(a, type_name, kind, f"stage input {name!r}")
     want = (n,) + shape
     if a.shape != want:
@@ -1224,7 +1262,8 @@ def as_input(value: Any, name: str, type_name: str, kind: str, shape: tuple[int,
 
 def as_uniform(value: Any, name: str, type_name: str, kind: str, shape: tuple[int, ...]) -> np.ndarray:
     """A uniform field as an exact-dtype `(1,) + shape` array (one value for every lane)."""
-    a = np.asarray(value)
+    a = as_array(value, f"uniform {name!r}")
+    check_range(a, type_name, kind, f"uniform {name!r}")
     check_kind(a, type_name, kind, f"uniform {name!r}", lenient=True)
     if a.shape == (1,) + shape:
         a = a[0]
@@ -1248,7 +1287,7 @@ def uniform_block(cls: type, value: Any, spec: dict[str, Any], fields: dict[str,
     for k, v in (fields or {}).items():
         if k in spec["fields"]:
             given[k] = v
-    unknown = sorted(set(given) - set(spec["fields"]))
+    unknown = sorted(set(given) - set(spec["fields"]), key=str)
     if unknown:
         raise ShaderInputError(
             f"uniform block {spec['block']!r} has no field {unknown[0]!r}; fields: {', '.join(spec['fields'])}"

@@ -42,7 +42,9 @@ from shaderkit.runtime.inputs import (  # noqa: F401  (re-exported: the helpers 
     _np_dtype,
     _shape_text,
     check_call,
+    check_entry,
 )
+from shaderkit.runtime.limits import texture_sizes, warn_texture_limits
 from shaderkit.runtime.npshader import ShaderInputError
 
 __all__ = ["ShaderInputError", "load_module", "run_numpy"]
@@ -97,11 +99,12 @@ def run_numpy(
     table = getattr(module, "ENTRY_POINTS", None)
     if table is None:
         raise ShaderInputError(f"module {module.__name__!r} is not a shaderkit NumPy module")
-    if entry not in table:
+    if check_entry(entry) not in table:
         raise ShaderInputError(f"no entry point {entry!r}; entry points: {', '.join(table)}")
     meta = table[entry]
     fn = getattr(module, meta["function"])
     c = check_call(entry, meta, getattr(module, "UNIFORM_BLOCKS", {}), inputs, uniforms, textures, grid)
+    warn_texture_limits(texture_sizes(c.textures))  # NumPy takes any size; say which GPU backends can't
     kwargs: dict[str, Any] = dict(c.inputs)
     kwargs.update(c.uniforms)
     kwargs.update(c.textures)

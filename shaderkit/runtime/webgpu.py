@@ -43,11 +43,13 @@ from shaderkit.backends.wgsl_harness import (
 from shaderkit.diagnostics import ShaderkitError
 from shaderkit.ir import nodes as ir
 from shaderkit.ir.types import Kind, Scalar, Vector
-from shaderkit.runtime.inputs import Prepared, prepare, rgba
+from shaderkit.runtime.inputs import Prepared, ShaderInputError, prepare, rgba
+from shaderkit.runtime.limits import DeviceLimits, check_textures, texture_sizes
 from shaderkit.runtime.textures import mip_chain
+from shaderkit.runtime.tiling import run_fragment_tiled, run_lanes_batched
 from shaderkit.runtime.uniforms import pack_block
 
-__all__ = ["WebGpuUnavailable", "available", "describe", "run_webgpu", "unavailable_reason"]
+__all__ = ["WebGpuUnavailable", "available", "describe", "limits", "run_webgpu", "unavailable_reason"]
 
 _TEXTURE_CACHE = 32
 _WRAP = {"repeat": "repeat", "clamp": "clamp-to-edge", "mirror": "mirror-repeat"}
@@ -119,6 +121,29 @@ def describe() -> str:
     info = _W.adapter.info
     return (f"WebGPU: {info['device']} ({info['adapter_type']}) via {info['backend_type']}, "
             f"textures {_W.texture_format}")
+
+
+def limits() -> DeviceLimits:
+    """The device's size limits (`shaderkit.runtime.limits`)."""
+    lim = _W.get_device().limits
+    return DeviceLimits("wgsl", describe(), int(lim["max-texture-dimension-2d"]),
+                        max_lanes=int(lim["max-compute-workgroups-per-dimension"]) * WORKGROUP,
+                        max_workgroups=int(lim["max-compute-workgroups-per-dimension"]),
+                        max_storage_binding=int(lim["max-storage-buffer-binding-size"]))
+
+
+def _check_dispatch(e: ir.EntryPoint, prep: Prepared, lim: DeviceLimits) -> None:
+    """A compute grid can't be tiled (its builtins and `num_workgroups` would change): refuse
+    one the device can't dispatch or whose results don't fit one storage binding."""
+    assert prep.grid is not None
+    groups = [g // s for g, s in zip(prep.grid, e.workgroup_size, strict=True)]
+    if max(groups) > lim.max_workgroups:
+        raise ShaderInputError(f"grid {tuple(prep.grid)} is {tuple(groups)} workgroups of "
+                               f"{tuple(e.workgroup_size)}; the WebGPU device ({lim.device}) dispatches at most "
+                               f"{lim.max_workgroups} per dimension")
+    if prep.n * 16 > lim.max_storage_binding:
+        raise ShaderInputError(f"grid {tuple(prep.grid)}: {prep.n:,} results of up to 16 bytes exceed the "
+                               f"{lim.max_storage_binding:,}-byte storage binding of the WebGPU device ({lim.device})")
 
 
 def texture_format() -> str:
@@ -489,8 +514,13 @@ def run_webgpu(
     prep = prepare(program, entry, inputs, uniforms, textures, grid)
     _W.get_device()
     e = prep.iface.entry
+    lim = limits()  # textures over the device's size are refused, larger runs tiled
+    check_textures(texture_sizes(prep.textures), lim)
     if e.stage is ir.Stage.VERTEX:
-        return _run_vertex(program, e, prep)
+        h = _harness(program, e.name, False)  # lanes per batch: its buffers fit one binding
+        cap = lim.max_storage_binding // (16 * max(len(h.inputs), h.out_slots, 1))
+        return run_lanes_batched(prep, lim.batch_lanes(cap), lambda p: _run_vertex(program, e, p))
     if e.stage is ir.Stage.FRAGMENT:
-        return _run_fragment(program, e, prep)
+        return run_fragment_tiled(prep, lim.tile_side(), lambda p: _run_fragment(program, e, p))
+    _check_dispatch(e, prep, lim)
     return _run_compute(program, e, prep)
