@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import sys
 import time
@@ -30,6 +31,7 @@ from shaderkit.diagnostics import ShaderkitError
 from shaderkit.ir import nodes as ir
 from shaderkit.ir.types import Kind, Scalar, StructType, Vector, kind_of
 from shaderkit.ir.walk import body_expressions
+from shaderkit.runtime.inputs import ShaderInputError, check_run_memory
 from shaderkit.testing import checker, ulp_diff, value_noise
 
 __all__ = ["BACKENDS", "TOLERANCES", "Case", "Row", "Tolerance", "crossval", "family_of", "make_case"]
@@ -538,6 +540,9 @@ def crossval(paths: list[str], size: int = 64, backends: list[str] | None = None
 def _run_entry(effect: Any, ep: ir.EntryPoint, values: dict[str, object], size: int, names: list[str],
                by_name: dict[str, _Backend], failed: dict[str, str], images: str | None,
                emit: Callable[[Row], None], tolerance_scale: float = 1.0) -> None:
+    lanes = size * size if ep.stage is not ir.Stage.COMPUTE else math.prod(
+        -(-s // w) * w for s, w in zip((size, size, 1), ep.workgroup_size, strict=True))
+    check_run_memory(effect.program, ep.name, lanes, f"crossval --size {size}, entry {ep.name!r}")  # before make_case
     case = make_case(effect.program, ep.name, size)
     tol = family_of(effect.program, ep.name).scaled(tolerance_scale)
     kw = {"inputs": case.inputs, "textures": case.textures, "grid": case.grid}
@@ -618,9 +623,12 @@ def cmd_crossval(args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
     if not args.tolerance_scale > 0:
         raise UsageError("--tolerance-scale must be positive")
-    rows = crossval(args.files, args.size, names, args.include, _options(args.option), args.images,
-                    progress=None if args.json else (lambda r: print(_format_row(r), flush=True)),
-                    tolerance_scale=args.tolerance_scale)
+    try:
+        rows = crossval(args.files, args.size, names, args.include, _options(args.option), args.images,
+                        progress=None if args.json else (lambda r: print(_format_row(r), flush=True)),
+                        tolerance_scale=args.tolerance_scale)
+    except ShaderInputError as exc:  # --size over the memory limit, found before allocating
+        raise UsageError(str(exc)) from None
     failed = [r for r in rows if r.failed or (require_all and r.unavailable)]
     if args.json:
         print(json.dumps({"ok": not failed, "size": args.size, "tolerance_scale": args.tolerance_scale,

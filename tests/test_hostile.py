@@ -410,3 +410,205 @@ def test_a_valid_effect_importing_a_sibling_opens_only_the_two_files_and_the_lib
     opened = {os.path.realpath(a) for e, a in r.events if e == "open"}
     assert opened == {os.path.realpath(main), os.path.realpath(tmp_path / "helpers.py"),
                       os.path.realpath(REPO / "library" / "noise.py")}, opened
+
+
+# =============================================================================================
+# Hostile `Effect.run` arguments (issue 19, items 6, 7, 14, 21): every argument x each bad
+# shape, on every backend, ends in `ShaderInputError` naming the argument, before anything
+# runs or is allocated; never a raw TypeError / ValueError / OverflowError, a MemoryError, a
+# driver error, a silent wrap of an integer or a silent truncation of a float size.
+
+import numpy as np  # noqa: E402
+
+from shaderkit.runtime.npshader import ShaderInputError  # noqa: E402
+
+RUN_EFFECT = '''class U(Uniforms):
+    gain: float = 1.0
+    k: int = 1
+    u: uint = uint(1)
+
+tex = Texture2D(filter="nearest", wrap="clamp")
+
+class VI(Attributes):
+    x: float
+    i: int
+    t: uint
+
+class VO(Varyings):
+    position: vec4 = builtin.position
+    x: float
+    i: int
+    t: uint
+
+@vertex
+def vs(p: U, a: VI) -> VO:
+    return VO(position=vec4(a.x, 0.0, 0.0, 1.0), x=a.x * p.gain, i=a.i + p.k, t=a.t + p.u)
+
+class FI(Varyings):
+    position: vec4 = builtin.position
+    x: float
+
+@fragment
+def fs(p: U, v: FI) -> vec4:
+    return vec4(v.x * p.gain, v.position.x, sample_lod(tex, vec2(v.x, 0.5), 0.0).r, float(p.k) + float(p.u))
+
+class FP(Varyings):
+    position: vec4 = builtin.position
+
+@fragment
+def fp(v: FP) -> vec4:
+    return vec4(v.position.x * 0.001, v.position.y * 0.001, 0.25, 1.0)
+
+class CS(Attributes):
+    gid: uvec3 = builtin.global_invocation_id
+
+@compute(workgroup_size=(4, 1, 1))
+def k(p: U, c: CS) -> vec4:
+    return vec4(float(c.gid.x), float(c.gid.y), float(p.k), float(p.u))
+'''
+
+_X = np.zeros((4, 1), np.float32)
+_TEX = {"tex": np.ones((4, 4, 4), np.float32)}
+_VERT = {"x": _X, "i": np.zeros((4, 1), np.int32), "t": np.zeros((4, 1), np.uint32)}
+_RAGGED = [[1.0], [1.0, 2.0]]
+
+
+def _fs(**kw: object) -> dict:
+    return {"entry": "fs", "inputs": {"x": _X}, "textures": _TEX, **kw}
+
+
+# (case, run() keyword arguments, what the message must name)
+BAD_RUN_ARGS: list[tuple[str, dict, str]] = [
+    ("entry int", {"entry": 3}, "entry"),
+    ("entry list", {"entry": ["fs"]}, "entry"),
+    ("entry None", {"entry": None}, "entry"),
+    ("entry unknown", {"entry": "nope"}, "entry point 'nope'"),
+    ("backend int", _fs(backend=3), "backend"),
+    ("backend list", _fs(backend=["glsl"]), "backend"),
+    ("backend None", _fs(backend=None), "backend"),
+    ("backend unknown", _fs(backend="vulkan"), "backend"),
+    ("inputs list", _fs(inputs=[1, 2]), "inputs"),
+    ("inputs str", _fs(inputs="abc"), "inputs"),
+    ("inputs int", _fs(inputs=3), "inputs"),
+    ("inputs array", _fs(inputs=_X), "inputs"),
+    ("inputs int key", _fs(inputs={1: _X}), "inputs"),
+    ("inputs unknown field", _fs(inputs={"x": _X, "nope": _X}), "'nope'"),
+    ("input missing", _fs(inputs={}), "'x'"),
+    ("input None", _fs(inputs={"x": None}), "stage input 'x'"),
+    ("input ragged", _fs(inputs={"x": _RAGGED}), "stage input 'x'"),
+    ("input str", _fs(inputs={"x": "abc"}), "stage input 'x'"),
+    ("input dict", _fs(inputs={"x": {"a": 1}}), "stage input 'x'"),
+    ("input scalar", _fs(inputs={"x": np.float32(1)}), "stage input 'x'"),
+    ("input 4-D", _fs(inputs={"x": np.zeros((2, 2, 2, 1), np.float32)}), "stage input 'x'"),
+    ("input wrong kind", _fs(inputs={"x": np.zeros((4, 1), np.int32)}), "stage input 'x'"),
+    ("input bool for float", _fs(inputs={"x": np.zeros((4, 1), bool)}), "stage input 'x'"),
+    ("int input over int32", {"entry": "vs", "inputs": {**_VERT, "i": np.full((4, 1), 2**33 + 1)}}, "stage input 'i'"),
+    ("int input under int32", {"entry": "vs", "inputs": {**_VERT, "i": np.full((4, 1), -(2**31) - 1)}},
+     "stage input 'i'"),
+    ("uint input over uint32", {"entry": "vs", "inputs": {**_VERT, "t": np.full((4, 1), 2**33, np.uint64)}},
+     "stage input 't'"),
+    ("input lanes disagree", {"entry": "vs", "inputs": {**_VERT, "i": np.zeros((5, 1), np.int32)}},
+     "stage input 'i'"),
+    ("uniforms list", _fs(uniforms=[1]), "uniforms"),
+    ("uniforms str", _fs(uniforms="gain"), "uniforms"),
+    ("uniforms int key", _fs(uniforms={1: 2.0}), "uniforms"),
+    ("uniform unknown", _fs(uniforms={"nope": 1.0}), "'nope'"),
+    ("uniform None", _fs(uniforms={"gain": None}), "uniform 'gain'"),
+    ("uniform str", _fs(uniforms={"gain": "1"}), "uniform 'gain'"),
+    ("uniform ragged", _fs(uniforms={"gain": _RAGGED}), "uniform 'gain'"),
+    ("uniform per lane", _fs(uniforms={"gain": np.ones(4, np.float32)}), "uniform 'gain'"),
+    ("uniform bool for int", _fs(uniforms={"k": True}), "uniform 'k'"),
+    ("uniform float for int", _fs(uniforms={"k": 2.5}), "uniform 'k'"),
+    ("uniform 2**40 for int", _fs(uniforms={"k": 2**40}), "uniform 'k'"),
+    ("uniform 2**70 for int", _fs(uniforms={"k": 2**70}), "uniform 'k'"),
+    ("uniform -1 for uint", _fs(uniforms={"u": -1}), "uniform 'u'"),
+    ("uniform uint64 2**33", _fs(uniforms={"u": np.uint64(2**33)}), "uniform 'u'"),
+    ("uniform 2**32 for uint", _fs(uniforms={"u": 2**32}), "uniform 'u'"),
+    ("uniform block not a dict", _fs(uniforms={"U": 3}), "'U'"),
+    ("uniform block bad field", _fs(uniforms={"U": {"nope": 1}}), "'nope'"),
+    ("uniform block int key", _fs(uniforms={"U": {1: 1}}), "uniforms['U']"),
+    ("textures list", _fs(textures=[1]), "textures"),
+    ("textures str", _fs(textures="tex"), "textures"),
+    ("texture unknown", _fs(textures={**_TEX, "nope": _TEX["tex"]}), "'nope'"),
+    ("texture unbound", _fs(textures={}), "'tex'"),
+    ("texture None", _fs(textures={"tex": None}), "texture 'tex'"),
+    ("texture 0 rows", _fs(textures={"tex": np.zeros((0, 4, 4), np.float32)}), "texture 'tex'"),
+    ("texture 0 columns", _fs(textures={"tex": np.zeros((4, 0, 4), np.float32)}), "texture 'tex'"),
+    ("texture ragged", _fs(textures={"tex": [_RAGGED]}), "texture 'tex'"),
+    ("texture 2-D", _fs(textures={"tex": np.zeros((4, 4), np.float32)}), "texture 'tex'"),
+    ("texture 5 channels", _fs(textures={"tex": np.zeros((4, 4, 5), np.float32)}), "texture 'tex'"),
+    ("texture ints", _fs(textures={"tex": np.zeros((4, 4, 4), np.int32)}), "texture 'tex'"),
+    ("grid negative", {"entry": "fp", "grid": (-2, 3)}, "grid"),
+    ("grid float", {"entry": "fp", "grid": (2.5, 3)}, "grid"),
+    ("grid whole float", {"entry": "fp", "grid": (2.0, 3)}, "grid"),
+    ("grid float array", {"entry": "fp", "grid": np.array([2.0, 3.0])}, "grid"),
+    ("grid NaN", {"entry": "fp", "grid": (float("nan"), 3)}, "grid"),
+    ("grid inf", {"entry": "fp", "grid": (float("inf"), 3)}, "grid"),
+    ("grid int", {"entry": "fp", "grid": 4}, "grid"),
+    ("grid str", {"entry": "fp", "grid": "ab"}, "grid"),
+    ("grid bool", {"entry": "fp", "grid": (True, 2)}, "grid"),
+    ("grid None size", {"entry": "fp", "grid": (None, 2)}, "grid"),
+    ("grid 2**40", {"entry": "fp", "grid": (2**40, 1)}, "grid"),
+    ("grid 4-D", {"entry": "fp", "grid": (2, 3, 4, 5)}, "grid"),
+    ("grid missing", {"entry": "fp"}, "grid"),
+    ("grid over memory", {"entry": "fp", "grid": (100000, 100000)}, "grid (100000, 100000)"),
+    ("grid mismatches inputs", _fs(grid=(3, 3)), "grid"),
+    ("compute grid missing", {"entry": "k"}, "grid"),
+    ("compute grid float", {"entry": "k", "grid": (4.0, 1, 1)}, "grid"),
+    ("compute grid negative", {"entry": "k", "grid": (-4, 1, 1)}, "grid"),
+    ("compute grid 2-D", {"entry": "k", "grid": (4, 1)}, "grid"),
+    ("compute grid not a multiple", {"entry": "k", "grid": (3, 1, 1)}, "grid"),
+    ("compute grid over memory", {"entry": "k", "grid": (400000, 100000, 1)}, "grid (400000, 100000, 1)"),
+]
+
+
+@pytest.fixture(scope="module")
+def run_effect():
+    return load_source(RUN_EFFECT, "hostile_run.py")
+
+
+def _backend_or_skip(backend: str) -> None:
+    from conftest import missing
+
+    if backend == "glsl":
+        from shaderkit.runtime import gl
+
+        if (reason := gl.unavailable_reason()) is not None:
+            missing(f"no OpenGL: {reason}")
+    elif backend == "wgsl":
+        from shaderkit.runtime import webgpu
+        from shaderkit.validate import naga
+
+        if not os.environ.get("SHADERKIT_WGPU_BACKENDS"):
+            naga.configure_backends(["Vulkan"])  # wgpu's GL adapter would break moderngl here
+        if (reason := webgpu.unavailable_reason()) is not None:
+            missing(f"no WebGPU adapter: {reason}")
+
+
+@pytest.mark.parametrize("backend", ["numpy", "glsl", "wgsl"])
+@pytest.mark.parametrize(("case", "kwargs", "names"), BAD_RUN_ARGS, ids=[c[0] for c in BAD_RUN_ARGS])
+def test_a_bad_run_argument_is_a_shader_input_error_naming_it(run_effect, backend: str, case: str, kwargs: dict,
+                                                              names: str) -> None:
+    kw = {"backend": backend, **kwargs}
+    if case.startswith("backend"):
+        kw["backend"] = kwargs["backend"]
+    else:
+        _backend_or_skip(backend)
+    with pytest.raises(ShaderInputError) as info:
+        run_effect.run(**kw)
+    assert names in str(info.value), f"{case}: {info.value}"
+
+
+@pytest.mark.parametrize("backend", ["numpy", "glsl", "wgsl"])
+def test_the_valid_neighbours_of_the_bad_arguments_run(run_effect, backend: str) -> None:
+    """What the table refuses is refused for its shape, not because nothing runs: the same
+    calls with good values run, and a Python int for a uint (19.21) is accepted."""
+    _backend_or_skip(backend)
+    out = run_effect.run("fs", backend, inputs={"x": _X}, textures=_TEX, uniforms={"k": 2, "u": 7, "gain": 2})
+    assert np.allclose(out["color"][:, 3], 9.0)
+    grid = run_effect.run("fp", backend, grid=[3, np.int64(5)])["color"]
+    assert grid.shape == (3, 5, 4)
+    big = run_effect.run("vs", backend, inputs={**_VERT, "i": np.full((4, 1), 2**31 - 2),
+                                                "t": np.full((4, 1), 2**32 - 2, np.uint64)},
+                         uniforms={"u": np.uint64(1)})
+    assert big["i"].max() == 2**31 - 1 and big["t"].max() == 2**32 - 1

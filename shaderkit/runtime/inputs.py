@@ -29,6 +29,7 @@ from shaderkit.runtime.limits import check_memory
 from shaderkit.runtime.npshader import ShaderInputError, Texture, as_array, check_range
 
 __all__ = ["Checked", "Interface", "Prepared", "ShaderInputError", "check_call", "check_entry", "check_grid",
+           "check_run_memory",
            "entry_discards", "interface", "prepare", "rgba"]
 
 
@@ -233,12 +234,22 @@ def _components(spec: dict[str, Any]) -> int:
     return math.prod(spec["shape"]) if spec["shape"] else 1
 
 
+def _lane_values(meta: dict[str, Any]) -> int:
+    """32-bit values one invocation moves: its stage inputs, its outputs and a position."""
+    return 4 + sum(_components(f) for f in meta["inputs"].values()) + sum(
+        _components(f) for f in meta["outputs"].values())
+
+
 def _check_run_memory(entry: str, meta: dict[str, Any], lead: tuple[int, ...], grid: tuple[int, ...] | None) -> None:
     """The run's estimated footprint against the memory limit, before anything is allocated."""
-    per_lane = 4 + sum(_components(f) for f in meta["inputs"].values()) + sum(
-        _components(f) for f in meta["outputs"].values())
     what = f"entry {entry!r}" + (f" with grid {grid}" if grid is not None else f" over {_shape_text(lead)} lanes")
-    check_memory(what, math.prod(lead), per_lane)
+    check_memory(what, math.prod(lead), _lane_values(meta))
+
+
+def check_run_memory(program: ir.Program, entry: str, lanes: int, what: str) -> None:
+    """Refuse (`ShaderInputError`) `lanes` invocations of `entry` over the memory limit: what a
+    caller that makes the inputs itself (crossval) checks before making them."""
+    check_memory(what, lanes, _lane_values(interface(program, entry).meta))
 
 
 def _check_uniforms(entry: str, meta: dict[str, Any], blocks: dict[str, Any],
