@@ -13,6 +13,7 @@ Two kinds of limit (docs/runtime.md, "Limits"):
 
 from __future__ import annotations
 
+import functools
 import os
 import re
 import warnings
@@ -85,6 +86,7 @@ def _env_tile() -> int:
 _SUFFIX = {"": 1, "k": 1 << 10, "m": 1 << 20, "g": 1 << 30, "t": 1 << 40}
 
 
+@functools.cache  # sysconf costs ~30 us, and every run asks
 def _physical_memory() -> int:
     try:
         return int(os.sysconf("SC_PAGE_SIZE")) * int(os.sysconf("SC_PHYS_PAGES"))
