@@ -128,7 +128,11 @@ class Effect:
         fields by name (`position` included), a fragment entry's `color` (and `discarded` when
         it can discard), a compute entry's `value`. backend: "numpy" (the reference module),
         "glsl" (the emitted GLSL on OpenGL through moderngl) or "wgsl" (the emitted WGSL on
-        WebGPU through wgpu). Bad arguments raise `shaderkit.runtime.npshader.ShaderInputError`.
+        WebGPU through wgpu). Bad arguments raise `shaderkit.runtime.npshader.ShaderInputError`
+        naming the argument, before anything runs: integers outside their 32-bit type, a run
+        whose estimated memory is over `SHADERKIT_RUN_MEMORY` (default half the physical
+        memory), a texture over the device's size; targets and batches over the device's
+        sizes are tiled (docs/runtime.md, "Limits").
         """
         if not isinstance(backend, str) or backend not in ("numpy", "glsl", "wgsl"):
             from shaderkit.runtime.npshader import ShaderInputError

@@ -612,3 +612,41 @@ def test_the_valid_neighbours_of_the_bad_arguments_run(run_effect, backend: str)
                                                 "t": np.full((4, 1), 2**32 - 2, np.uint64)},
                          uniforms={"u": np.uint64(1)})
     assert big["i"].max() == 2**31 - 1 and big["t"].max() == 2**32 - 1
+
+
+# Siblings of the table: seeded random mixes of good and bad values for every argument at once
+# (so a check that only fires when the others are valid, or one that crashes on a combination,
+# shows up). Each call either runs or raises `ShaderInputError`; nothing else escapes.
+
+_POOL: dict[str, list[object]] = {
+    "entry": ["fs", "fp", "vs", "k", "nope", 3, None, ["fs"]],
+    "inputs": [None, {"x": _X}, _VERT, {}, [1], "x", {"x": None}, {"x": _RAGGED}, {1: _X},
+               {"x": np.zeros((4, 2), np.float32)}, {**_VERT, "i": np.full((4, 1), 2**40)},
+               {"x": np.zeros((2, 3, 1), np.float32)}],
+    "uniforms": [None, {}, {"k": 3, "u": 7}, {"U": {"gain": 2.0}}, {"k": 2**33}, {"u": -2}, {"gain": "a"},
+                 {"U": 1}, {"U": {"k": True}}, [("k", 1)], {"gain": _RAGGED}],
+    "textures": [None, _TEX, {}, {"tex": None}, {"tex": np.zeros((0, 1, 4), np.float32)}, {"tex": _RAGGED},
+                 {"tex": np.ones((2, 2, 4))}, {"tex": np.ones((2, 2, 4), np.int64)}, "tex"],
+    "grid": [None, (4,), (2, 2), (4, 1, 1), (8, 2, 1), (2.0, 2), (-1, 2), (float("nan"),), 7, "22",
+             (True, 1), [2, 2], (100000, 100000)],
+}
+
+
+@pytest.mark.parametrize("backend", ["numpy", "glsl", "wgsl"])
+def test_random_mixes_of_run_arguments_raise_only_shader_input_errors(run_effect, backend: str) -> None:
+    _backend_or_skip(backend)
+    rng = np.random.default_rng(19)
+    ran = refused = 0
+    for _ in range(150 if backend == "numpy" else 60):
+        kw = {k: pool[int(rng.integers(len(pool)))] for k, pool in _POOL.items()}
+        try:
+            run_effect.run(backend=backend, **kw)
+            ran += 1
+        except ShaderInputError as exc:
+            assert str(exc).strip(), kw
+            refused += 1
+        except Exception as exc:  # noqa: BLE001  (the property: nothing else escapes)
+            if backend == "glsl" and kw["entry"] == "k" and type(exc).__name__ == "GlUnavailable":
+                continue  # a valid compute call on GL: no compute stage there (documented)
+            raise AssertionError(f"{type(exc).__name__}: {exc} for {kw}") from exc
+    assert refused > 0
