@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import contextlib
 import contextvars
+import functools
 import math
 import weakref
 from collections.abc import Callable, Iterator
@@ -1215,6 +1216,14 @@ def check_kind(value: np.ndarray, type_name: str, kind: str, what: str, lenient:
 INT_RANGES: dict[str, tuple[int, int]] = {"int": (-(2**31), 2**31 - 1), "uint": (0, 2**32 - 1)}
 
 
+@functools.lru_cache(maxsize=64)
+def _dtype_fits(dtype: np.dtype, kind: str) -> bool:
+    """Every value of integer `dtype` fits `kind` (no need to look at the values)."""
+    info = np.iinfo(dtype)
+    lo, hi = INT_RANGES[kind]
+    return bool(info.min >= lo and info.max <= hi)
+
+
 def check_range(value: np.ndarray, type_name: str, kind: str, what: str) -> None:
     """Refuse integers that don't fit the 32-bit `kind` (a cast would wrap them silently)."""
     if kind not in INT_RANGES or value.size == 0:
@@ -1226,7 +1235,7 @@ def check_range(value: np.ndarray, type_name: str, kind: str, what: str) -> None
             return  # not integers: check_kind says so
         bad = next((x for x in items if not lo <= x <= hi), None)
     elif value.dtype.kind in "iu":
-        if np.iinfo(value.dtype).min >= lo and np.iinfo(value.dtype).max <= hi:
+        if _dtype_fits(value.dtype, kind):
             return
         mn, mx = int(value.min()), int(value.max())
         bad = mn if mn < lo else mx if mx > hi else None
