@@ -141,8 +141,10 @@ def _check_dispatch(e: ir.EntryPoint, prep: Prepared, lim: DeviceLimits) -> None
         raise ShaderInputError(f"grid {tuple(prep.grid)} is {tuple(groups)} workgroups of "
                                f"{tuple(e.workgroup_size)}; the WebGPU device ({lim.device}) dispatches at most "
                                f"{lim.max_workgroups} per dimension")
-    if prep.n * 16 > lim.max_storage_binding:
-        raise ShaderInputError(f"grid {tuple(prep.grid)}: {prep.n:,} results of up to 16 bytes exceed the "
+    t = e.return_type
+    stride = {1: 4, 2: 8, 3: 16, 4: 16}[t.size if isinstance(t, Vector) else 1]  # as _run_compute lays it out
+    if prep.n * stride > lim.max_storage_binding:
+        raise ShaderInputError(f"grid {tuple(prep.grid)}: {prep.n:,} results of {stride} bytes exceed the "
                                f"{lim.max_storage_binding:,}-byte storage binding of the WebGPU device ({lim.device})")
 
 

@@ -155,3 +155,16 @@ def test_a_compute_grid_over_the_dispatch_limit_is_refused(effect) -> None:
     groups = webgpu.limits().max_workgroups + 1
     with pytest.raises(ShaderInputError, match=rf"grid \({groups * 4}, 1, 1\).*at most {groups - 1}"):
         effect.run("k", "wgsl", grid=(groups * 4, 1, 1))
+
+
+def test_a_compute_grid_whose_results_overflow_one_binding_is_refused(effect) -> None:
+    from shaderkit.runtime import webgpu
+    from shaderkit.validate import naga
+
+    if not os.environ.get("SHADERKIT_WGPU_BACKENDS"):
+        naga.configure_backends(["Vulkan"])
+    if (why := webgpu.unavailable_reason()) is not None:
+        missing(why)
+    side = 4 * (int((webgpu.limits().max_storage_binding // 16) ** 0.5) // 4 + 4)  # vec4 results: 16 bytes each
+    with pytest.raises(ShaderInputError, match=r"results of 16 bytes exceed the .*storage binding"):
+        effect.run("k", "wgsl", grid=(side, side, 1))
