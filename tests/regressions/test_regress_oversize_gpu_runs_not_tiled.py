@@ -157,7 +157,8 @@ def test_a_compute_grid_over_the_dispatch_limit_is_refused(effect) -> None:
         effect.run("k", "wgsl", grid=(groups * 4, 1, 1))
 
 
-def test_a_compute_grid_whose_results_overflow_one_binding_is_refused(effect) -> None:
+def test_a_compute_grid_whose_results_overflow_one_binding_is_refused(effect, monkeypatch) -> None:
+    monkeypatch.setenv("SHADERKIT_RUN_MEMORY", "unlimited")  # the device's limit, not the memory one, on any machine
     from shaderkit.runtime import webgpu
     from shaderkit.validate import naga
 
