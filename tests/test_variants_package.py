@@ -140,7 +140,7 @@ console.log(JSON.stringify({
     # RenderState(blend="alpha", depth_write=False, cull="back")
     assert got["state"] == [True, False, True, "FrontSide", "NormalBlending", False]
     assert got["queue"] == "transparent"
-    assert got["attributes"] == {"pos": "vec3", "uv": "vec2"}
+    assert got["attributes"] == {"mesh": {"pos": "vec3", "uv": "vec2"}}  # per vertex entry (issue 22)
     assert got["key"] == "MODE=2,STEPS=16,SHADOW=false"
     assert got["keyDefault"] == "MODE=0,STEPS=16,SHADOW=false"
 
@@ -219,10 +219,13 @@ def test_the_webgpu_description_has_layouts_buffers_and_modules(packaged):
     assert [(f["name"], f["offset"], f["size"]) for f in buf["fields"]] == [
         ("light_dir", 0, 12), ("height_scale", 12, 4), ("tint", 16, 16), ("model", 32, 64)]
     assert v["textures"][0]["sampler"]["descriptor"]["addressModeU"] == "repeat"
-    assert v["vertexBuffers"] == [{"entryPoint": "mesh", "attributes": [
-        {"name": "pos", "shaderLocation": 0, "format": "float32x3"},
-        {"name": "uv", "shaderLocation": 1, "format": "float32x2"}]}]
+    assert v["vertexBuffers"] == [{"entryPoint": "mesh", "buffers": [
+        {"attribute": "pos", "arrayStride": 12, "stepMode": "vertex",
+         "attributes": [{"shaderLocation": 0, "offset": 0, "format": "float32x3"}]},
+        {"attribute": "uv", "arrayStride": 8, "stepMode": "vertex",
+         "attributes": [{"shaderLocation": 1, "offset": 0, "format": "float32x2"}]}]}]
     assert v["primitive"]["frontFace"] == "cw" and v["depthStencil"]["depthWriteEnabled"] is False
+    assert v["depthStencil"]["format"] == "depth24plus"  # createRenderPipeline requires it
     assert v["blend"]["color"] == {"srcFactor": "src-alpha", "dstFactor": "one-minus-src-alpha",
                                    "operation": "add"}
     assert len(data["modules"]) == len(data["variants"]) <= 6
@@ -267,10 +270,9 @@ def test_the_bind_group_layout_creates_a_pipeline_for_the_wgsl_module(packaged):
         layout_ = device.create_pipeline_layout(bind_group_layouts=[bgl])
         module = device.create_shader_module(code=data["modules"][v["module"]])
         (vb,) = v["vertexBuffers"]
-        buffers = [{"array_stride": 4 * int(a["format"][-1]), "attributes": [
-            {"format": a["format"], "offset": 0, "shader_location": a["shaderLocation"]}]} for a in vb["attributes"]]
+        buffers = _snake(vb["buffers"])
         target = {"format": "rgba8unorm"}
-        if v["blend"]:
+        if "blend" in v:  # absent, not null, for opaque effects
             target["blend"] = _snake(v["blend"])
         device.create_render_pipeline(
             layout=layout_, label=key,

@@ -42,7 +42,8 @@ def register(subparsers: argparse._SubParsersAction, common: Callable[[argparse.
     common(p)  # FILE..., -I, --option (here NAME=v1,v2: restrict to those values), --json
     p.add_argument("--where", action="append", default=[], metavar="EXPR",
                    help="an extra constraint over option names, e.g. \"MODE >= 2 and not SHADOW\"")
-    p.add_argument("--target", "-t", default="all", help="comma-separated targets or `all` (default: all)")
+    p.add_argument("--target", "-t", default=None,
+                   help="comma-separated targets or `all` (default: all; with --package, only what the packages need)")
     p.add_argument("-o", "--output", required=True, metavar="DIR", help="output folder")
     p.add_argument("-j", "--jobs", type=int, default=None, metavar="N",
                    help="validation worker processes (default: the number of CPUs; 1 = in this process)")
@@ -134,11 +135,13 @@ def cmd_variants(args: argparse.Namespace) -> int:
         return code
 
     try:
+        kinds = [k.strip() for k in args.package.split(",") if k.strip()]
+        # --package alone builds only the targets the packages are made from (issue 22 item 5)
+        target_arg = args.target if args.target is not None else ("" if kinds else "all")
         try:
-            targets = parse_targets(args.target)
+            targets = parse_targets(target_arg) if target_arg else []
         except ValueError as e:
             raise _fail(str(e)) from None
-        kinds = [k.strip() for k in args.package.split(",") if k.strip()]
         for k in kinds:
             if k not in PACKAGES:
                 raise _fail(f"unknown package `{k}`", f"packages: {', '.join(PACKAGES)}")

@@ -32,6 +32,7 @@ __all__ = ["PACKAGES", "package_files", "three_std140_offsets", "threejs_module"
 PACKAGES = {"threejs": "gles300", "webgpu": "wgsl"}  # package -> the target it is made from
 
 GPU_STAGE = {"vertex": 1, "fragment": 2, "compute": 4}  # GPUShaderStage flags
+DEPTH_FORMAT = "depth24plus"  # depthStencil.format of the WebGPU description (replace it to use another)
 
 
 def _err(message: str, path: str, hint: str | None = None) -> ShaderkitError:
@@ -234,18 +235,20 @@ def _three_layout_code(refl: Mapping) -> str:
     rs = refl.get("render_state", {})
     blending, premultiplied = _THREE_BLEND.get(rs.get("blend", "opaque"), _THREE_BLEND["opaque"])
     transparent = rs.get("blend", "opaque") != "opaque" or rs.get("queue") == "transparent"
-    attributes: dict[str, str] = {}
+    # per vertex entry: each reads its own Attributes struct (the CRT's quad `pos` vs a mesh's)
+    attributes: dict[str, dict[str, str]] = {}
     for e in refl.get("entry_points", []):
         if e["stage"] == "vertex":
-            for a in e["inputs"]:
-                attributes[a["name"]] = a["type"]
+            attributes[e["name"]] = {a["name"]: a["type"] for a in e["inputs"] if "builtin" not in a}
+    samplers = {t["name"]: {"filter": t["filter"], "wrap": t["wrap"]} for t in refl.get("textures", [])}
     state = (f"transparent: {_num(transparent)}, depthWrite: {_num(bool(rs.get('depth_write', True)))}, "
              f"depthTest: {_num(bool(rs.get('depth_test', True)))}, "
              f"side: {_THREE_SIDE.get(rs.get('cull', 'back'))}, "
              f"blending: {blending}, premultipliedAlpha: {_num(premultiplied)}")
     return (f"  () => ({{ groups: [{', '.join(groups)}], textures: {{ {textures} }},\n"
             f"          state: {{ {state} }},\n"
-            f"          queue: {_js(rs.get('queue', 'geometry'))}, attributes: {_js(attributes)} }}),")
+            f"          queue: {_js(rs.get('queue', 'geometry'))}, attributes: {_js(attributes)},\n"
+            f"          samplers: {_js(samplers)} }}),")
 
 
 _THREE_RUNTIME = r"""function group(name, fields) {
@@ -278,7 +281,10 @@ export function variantKey(options = {}) {
     .join(',');
 }
 
-/** The variant's geometry attribute names and GLSL types. */
+/**
+ * The geometry attributes (name -> GLSL type) of each vertex entry point of a variant:
+ * `{ entry: { name: type } }`. Name the geometry's attributes after the entry you draw with.
+ */
 export function ATTRIBUTES(options = {}) {
   return LAYOUTS[lookup(options).layout]().attributes;
 }
@@ -295,26 +301,84 @@ function lookup(options) {
 
 function pick(table, name, stage) {
   const names = Object.keys(table);
-  if (name === undefined) return table[names[0]];
+  if (name === undefined) return names[0];
   if (!(name in table)) {
-    throw new Error(`${EFFECT}: no ${stage} entry point ${name} (have ${names.join(', ')})`);
+    throw new Error(`${EFFECT}: no ${stage} entry point ${name} (entry points: ${names.join(', ')})`);
   }
-  return table[name];
+  return name;
+}
+
+// three.js constants for the effect's Texture2D(filter=..., wrap=...): every texture is sampled
+// with mipmaps (as shaderkit's runtimes do), so the min filter is the mipmapped one.
+const FILTERS = {
+  linear: { magFilter: THREE.LinearFilter, minFilter: THREE.LinearMipmapLinearFilter },
+  nearest: { magFilter: THREE.NearestFilter, minFilter: THREE.NearestMipmapNearestFilter },
+};
+const WRAPS = { repeat: THREE.RepeatWrapping, clamp: THREE.ClampToEdgeWrapping, mirror: THREE.MirroredRepeatWrapping };
+
+function textureNames(material) {
+  return Object.keys(material.userData.samplers).join(', ') || 'none';
 }
 
 /**
- * A THREE.RawShaderMaterial for one variant. `entries` picks the vertex/fragment entry points
- * by name when the effect has several (default: the first of each). Uniform values live in
- * `material.userData.blocks[BlockName][field].value`; textures in `material.uniforms[name].value`.
+ * Bind `texture` to the effect's texture `name` of `material`, applying the sampler state the
+ * effect declares (filter -> magFilter/minFilter with mipmaps, wrap -> wrapS/wrapT). A texture
+ * without its own `mipmaps` gets `generateMipmaps`. Returns the texture.
+ */
+export function setTexture(material, name, texture) {
+  const sampler = material.userData.samplers?.[name];
+  if (sampler === undefined) {
+    throw new Error(`${EFFECT}: no texture ${name} (textures: ${textureNames(material)})`);
+  }
+  if (!texture?.isTexture) throw new Error(`${EFFECT}: texture ${name} must be a THREE.Texture`);
+  Object.assign(texture, FILTERS[sampler.filter]);
+  texture.wrapS = texture.wrapT = WRAPS[sampler.wrap];
+  if (!(texture.mipmaps && texture.mipmaps.length)) texture.generateMipmaps = true;
+  texture.needsUpdate = true;
+  material.uniforms[name].value = texture;
+  return texture;
+}
+
+// At bind time (three.js calls this before drawing with the material): every texture set, and
+// with the sampler state the effect declares, or the draw throws naming the texture.
+function checkTextures() {
+  for (const [name, sampler] of Object.entries(this.userData.samplers)) {
+    const t = this.uniforms[name].value;
+    if (!t?.isTexture) {
+      throw new Error(`${EFFECT}: texture ${name} is not set (use setTexture(material, '${name}', texture))`);
+    }
+    const want = { ...FILTERS[sampler.filter], wrapS: WRAPS[sampler.wrap], wrapT: WRAPS[sampler.wrap] };
+    for (const [key, value] of Object.entries(want)) {
+      if (t[key] !== value) {
+        throw new Error(`${EFFECT}: texture ${name} has ${key} ${t[key]}, but the effect declares `
+          + `filter="${sampler.filter}", wrap="${sampler.wrap}" (use setTexture(material, '${name}', texture))`);
+      }
+    }
+  }
+}
+
+/**
+ * A THREE.RawShaderMaterial for one variant. `entries` names the vertex and fragment entry
+ * points to use, `{ vertex: 'monitor_vs', fragment: 'crt_fs' }`; a missing one is the effect's
+ * first entry of that stage, an unknown one throws, listing the entry points. Uniform values
+ * live in `material.userData.blocks[BlockName][field].value`; bind textures with
+ * `setTexture(material, name, texture)` (drawing with a texture unset throws).
  */
 export function createMaterial(options = {}, entries = {}) {
+  for (const k of Object.keys(entries)) {
+    if (k !== 'vertex' && k !== 'fragment') {
+      throw new Error(`${EFFECT}: createMaterial entries take vertex and fragment, not ${k}`);
+    }
+  }
   const v = lookup(options);
   const layout = LAYOUTS[v.layout]();
+  const vertex = pick(v.vertex, entries.vertex, 'vertex');
+  const fragment = pick(v.fragment, entries.fragment, 'fragment');
   const material = new THREE.RawShaderMaterial({
     name: `${EFFECT}[${variantKey(options)}]`,
     glslVersion: THREE.GLSL3,
-    vertexShader: SHADERS[pick(v.vertex, entries.vertex, 'vertex')],
-    fragmentShader: SHADERS[pick(v.fragment, entries.fragment, 'fragment')],
+    vertexShader: SHADERS[v.vertex[vertex]],
+    fragmentShader: SHADERS[v.fragment[fragment]],
     uniforms: layout.textures,
     ...layout.state,
   });
@@ -323,6 +387,10 @@ export function createMaterial(options = {}, entries = {}) {
   for (const g of layout.groups) blocks[g.group.name] = g.fields;
   material.userData.blocks = blocks;
   material.userData.queue = layout.queue;
+  material.userData.entries = { vertex, fragment };
+  material.userData.attributes = layout.attributes[vertex];
+  material.userData.samplers = layout.samplers;
+  material.onBeforeRender = checkTextures;
   return material;
 }
 """
@@ -406,16 +474,22 @@ def _webgpu_variant(vb: VariantBuild, module: int) -> dict:
         layout.append({"binding": nb + 2 * nt, "visibility": GPU_STAGE["compute"],
                        "buffer": {"type": "storage"}})
     layout.sort(key=lambda x: x["binding"])
+    # per vertex entry, GPUVertexBufferLayouts as createRenderPipeline takes them: one buffer per
+    # attribute, tightly packed (`attribute` names the field; WebGPU ignores the extra member)
     vertex_buffers = []
     for e in entries:
         if e["stage"] != "vertex":
             continue
-        attrs = []
+        layouts = []
         for a in e["inputs"]:
+            if "builtin" in a:
+                continue
             fmt = _vertex_format(a["type"])
-            attrs.append({"name": a["name"], "shaderLocation": a["location"], "format": fmt})
-        vertex_buffers.append({"entryPoint": e["name"], "attributes": attrs})
+            layouts.append({"attribute": a["name"], "arrayStride": _wgsl_size(a["type"]), "stepMode": "vertex",
+                            "attributes": [{"shaderLocation": a["location"], "offset": 0, "format": fmt}]})
+        vertex_buffers.append({"entryPoint": e["name"], "buffers": layouts})
     rs = refl.get("render_state", {})
+    blend = _BLEND.get(rs.get("blend", "opaque"))
     return {
         "options": {k: display_value(v) for k, v in vb.options.items()},
         "module": module,
@@ -427,9 +501,10 @@ def _webgpu_variant(vb: VariantBuild, module: int) -> dict:
         "textures": textures,
         "vertexBuffers": vertex_buffers,
         "primitive": {"topology": "triangle-list", "frontFace": "cw", "cullMode": rs.get("cull", "back")},
-        "depthStencil": {"depthWriteEnabled": bool(rs.get("depth_write", True)),
+        "depthStencil": {"format": DEPTH_FORMAT, "depthWriteEnabled": bool(rs.get("depth_write", True)),
                          "depthCompare": "less" if rs.get("depth_test", True) else "always"},
-        "blend": _BLEND.get(rs.get("blend", "opaque")),
+        # a GPUBlendState for the colour target; absent (not null) for opaque effects
+        **({"blend": blend} if blend is not None else {}),
         "queue": rs.get("queue", "geometry"),
     }
 
@@ -489,6 +564,73 @@ export function variant(options = {}) {
 export function createBindGroupLayout(device, v) {
   const label = `${DATA.effect}[${v.key}]`;
   return device.createBindGroupLayout({ label, entries: v.bindGroupLayouts[0].entries });
+}
+
+function entryName(v, stage, name) {
+  const names = v.entryPoints.filter((e) => e.stage === stage).map((e) => e.name);
+  if (name === undefined) {
+    if (!names.length) throw new Error(`${DATA.effect}: no ${stage} entry point`);
+    return names[0];
+  }
+  if (!names.includes(name)) {
+    throw new Error(`${DATA.effect}: no ${stage} entry point ${name} (entry points: ${names.join(', ')})`);
+  }
+  return name;
+}
+
+/**
+ * A whole GPURenderPipelineDescriptor for `device.createRenderPipeline`, from the variant's
+ * description: `vertex` / `fragment` name the entry points (default: the first of each stage;
+ * an unknown name throws, listing them), `format` the colour target's format, `depthFormat`
+ * the depth buffer's (default `depthStencil.format`, depth24plus; `null`: no depth buffer).
+ */
+export function pipelineDescriptor(v, { module, layout, format, vertex, fragment, depthFormat } = {}) {
+  if (module === undefined || layout === undefined || format === undefined) {
+    throw new Error(`${DATA.effect}: pipelineDescriptor needs module, layout and format`);
+  }
+  const vs = entryName(v, 'vertex', vertex);
+  const fs = entryName(v, 'fragment', fragment);
+  const target = v.blend === undefined ? { format } : { format, blend: v.blend };
+  const descriptor = {
+    label: `${DATA.effect}[${v.key}]`,
+    layout,
+    vertex: { module, entryPoint: vs, buffers: v.vertexBuffers.find((b) => b.entryPoint === vs).buffers },
+    fragment: { module, entryPoint: fs, targets: [target] },
+    primitive: v.primitive,
+  };
+  if (depthFormat !== null) {
+    descriptor.depthStencil = { ...v.depthStencil, format: depthFormat ?? v.depthStencil.format };
+  }
+  return descriptor;
+}
+
+/**
+ * `device.createBindGroup` for group 0: `buffers` maps each uniform buffer's name to a GPUBuffer,
+ * `textures` each texture's name to a GPUTexture (or a GPUTextureView); samplers are made from
+ * the effect's filter/wrap (`textures[].sampler.descriptor`). A missing one throws, naming it.
+ */
+export function createBindGroup(device, v, layout, { buffers = {}, textures = {} } = {}) {
+  const entries = [];
+  for (const b of v.uniformBuffers) {
+    if (!(b.name in buffers)) throw new Error(`${DATA.effect}: uniform buffer ${b.name} is not given`);
+    entries.push({ binding: b.binding, resource: { buffer: buffers[b.name] } });
+  }
+  for (const t of v.textures) {
+    const tex = textures[t.name];
+    if (tex === undefined) {
+      const names = v.textures.map((x) => x.name).join(', ');
+      throw new Error(`${DATA.effect}: texture ${t.name} is not given (textures: ${names})`);
+    }
+    const view = typeof tex.createView === 'function' ? tex.createView() : tex;
+    entries.push({ binding: t.binding, resource: view });
+    entries.push({ binding: t.sampler.binding, resource: device.createSampler(t.sampler.descriptor) });
+  }
+  for (const name of [...Object.keys(buffers), ...Object.keys(textures)]) {
+    if (!v.uniformBuffers.some((b) => b.name === name) && !v.textures.some((t) => t.name === name)) {
+      throw new Error(`${DATA.effect}: no uniform buffer or texture ${name}`);
+    }
+  }
+  return device.createBindGroup({ label: `${DATA.effect}[${v.key}]`, layout, entries });
 }
 
 const SCALAR = { float: 'setFloat32', int: 'setInt32', uint: 'setUint32', bool: 'setUint32' };
