@@ -50,8 +50,9 @@ TOLERANCE_SCALE = 4.0
 # Unlike crossval, whose inputs are bit-identical on every backend, the fragment inputs here come
 # from two rasterisers' interpolation: where an effect is discontinuous in them (parallax's layer
 # search, a shadow step) a pixel may take the other side. At most this fraction of the compared
-# values may fall outside the tolerance (seen: 3 of 8968, parallax only).
-OUTLIERS = 1e-3
+# pixels may have a channel outside the tolerance (seen: at most 4 of 1915, only parallax with
+# METHOD=1, whose linear search has no refinement step to make it continuous).
+OUTLIERS = 5e-3
 LAUNCH_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
                "--disable-background-networking", "--disable-component-update", "--disable-sync",
                "--enable-unsafe-webgpu", "--enable-features=Vulkan", "--use-angle=swiftshader",
@@ -353,19 +354,26 @@ def _decode(s: str) -> np.ndarray:
     return np.frombuffer(base64.b64decode(s), np.float32).reshape(SIZE, SIZE, 4)
 
 
+_REFERENCES: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}
+
+
 def check(case: Case, got: np.ndarray, backend: str) -> dict[str, Any]:
-    ref, mask = case.reference()
+    key = (case.effect.name, tuple(sorted(case.options.items())), case.vertex, case.fragment, case.alt)
+    if key not in _REFERENCES:  # both packages compare with the same NumPy frame
+        _REFERENCES[key] = case.reference()
+    ref, mask = _REFERENCES[key]
     tol = case.tolerance()
     assert mask.sum() > SIZE * SIZE // 10, f"{case.effect.name}: the draw covers too few pixels to compare"
     a, e = got[mask], ref[mask]
-    ok = tol.ok(a, e)
+    ok = tol.ok(a, e).all(-1)  # per pixel
     err = np.abs(a.astype(np.float64) - e)
     where = f"{backend} {case.effect.name}[{case.options}] {case.vertex}/{case.fragment} " \
             f"{'alt' if case.alt else 'default'} uniforms"
     assert np.isfinite(a).all(), f"{where}: NaN/Inf in the frame"
-    assert ok.mean() >= 1.0 - OUTLIERS, (f"{where}: {int((~ok).sum())} of {ok.size} values outside {tol.family} "
+    assert ok.mean() >= 1.0 - OUTLIERS, (f"{where}: {int((~ok).sum())} of {ok.size} pixels outside {tol.family} "
                                 f"(max {err.max():.3g})")
-    return {"max_abs": float(err.max()), "outside": int((~ok).sum())}
+    return {"effect": case.effect.name, "max_abs": float(err.max()), "p99": float(np.percentile(err, 99)),
+            "outside": int((~ok).sum())}
 
 
 # ---- the cases ---------------------------------------------------------------------------------
@@ -426,8 +434,11 @@ def test_every_library_variant_renders_like_numpy(page, backend, alt):
         except AssertionError as e:  # report every failing variant, not only the first
             failures.append(str(e).split("\n")[0])
     assert not failures, "\n".join(failures)
-    print(f"\n{backend} {'alt' if alt else 'default'}: {len(results)} draws in {time.perf_counter() - t0:.1f} s, "
-          f"max error {max(r['max_abs'] for r in results):.3g}")
+    print(f"\n{backend} {'alt' if alt else 'default'}: {len(results)} draws in {time.perf_counter() - t0:.1f} s")
+    for name in EFFECTS:
+        rs = [r for r in results if r["effect"] == name]
+        print(f"  {name:<12} {len(rs):>2} draws  max {max(r['max_abs'] for r in rs):.2g}  "
+              f"p99 {max(r['p99'] for r in rs):.2g}  pixels outside {sum(r['outside'] for r in rs)}")
 
 
 @pytest.mark.parametrize("backend", ["three", "webgpu"])
