@@ -10,9 +10,23 @@ What runs (docs/runtime.md says why each measures the real thing):
 - compute entries: glsl330 has no compute stage, so none (`GlUnavailable` says so; NumPy and
   WebGPU cover compute).
 
-One context per process, created on first use; programs, textures, samplers, framebuffers and
-input textures are cached and reused, so a repeated call costs uploads, one draw and a read.
-The inputs/outputs contract is the NumPy runner's (see `shaderkit.runtime.inputs`).
+Threads and the caller's GL state: one context per process, created on first use and owned by
+one thread (`shaderkit-gl`, `shaderkit.runtime.owner`), which runs all GL work; a call from any
+thread queues its job there and waits for the result. Chosen over a context per thread because
+an EGL context is current in one thread at a time and moderngl objects are not thread-safe, and
+one owner keeps one set of compiled programs (a context per thread would compile and hold
+everything once per thread). It also means the calling thread's current GL context (a user's
+own moderngl context, a renderer's) is never touched: EGL's current context is per thread, and
+no shaderkit GL call makes anything current on the caller's thread.
+
+Caches (`shaderkit.runtime.caches`): programs, render targets, input textures, buffers and
+uploaded textures are kept and reused, so a repeated call costs uploads, one draw and a read;
+they are bounded by bytes (`set_cache_limit`, `SHADERKIT_RUNTIME_CACHE_MB`, 256 MB by default,
+least recently used released first, at the end of a run), and an Effect's programs are
+released when the Effect is garbage-collected. A run that fails releases what it made for
+itself (`finally`), so the next run starts clean. A run of 0 invocations returns empty outputs
+without asking the driver to draw nothing. The inputs/outputs contract is the NumPy runner's
+(see `shaderkit.runtime.inputs`).
 """
 
 from __future__ import annotations
@@ -23,10 +37,8 @@ import ctypes.util
 import functools
 import hashlib
 import re
-import weakref
-from collections import OrderedDict
-from collections.abc import Iterator, Mapping
-from typing import Any
+from collections.abc import Callable, Iterator, Mapping
+from typing import Any, TypeVar
 
 import numpy as np
 
@@ -41,11 +53,14 @@ from shaderkit.backends.glsl_harness import (
 from shaderkit.diagnostics import NO_SPAN, Diagnostic, ShaderkitError
 from shaderkit.ir import nodes as ir
 from shaderkit.ir.types import Kind
+from shaderkit.runtime.caches import PROGRAM_BYTES, ByteLru, Owners, default_limit, empty_outputs
 from shaderkit.runtime.inputs import Prepared, prepare, rgba
+from shaderkit.runtime.owner import OwnerThread
 from shaderkit.runtime.textures import mip_chain
 from shaderkit.runtime.uniforms import pack_block
 
-__all__ = ["GlUnavailable", "available", "describe", "driver_diagnostics", "run_gl", "unavailable_reason"]
+__all__ = ["GlUnavailable", "available", "cache_stats", "describe", "driver_diagnostics",
+           "preserve_current_context", "run_gl", "set_cache_limit", "unavailable_reason"]
 
 DRIVER_CODE = "E903"  # the OpenGL driver rejected emitted (or harness) GLSL
 
@@ -60,7 +75,7 @@ void main() {
 
 _GL_TEXTURE_WRAP_S, _GL_TEXTURE_WRAP_T = 0x2802, 0x2803
 _GL_MIRRORED_REPEAT = 0x8370
-_TEXTURE_CACHE = 32  # uploaded images kept (by content)
+T = TypeVar("T")
 
 
 class GlUnavailable(RuntimeError):
@@ -68,23 +83,18 @@ class GlUnavailable(RuntimeError):
 
 
 class _Gl:
-    """The process's context and everything cached on it."""
+    """The process's context and everything cached on it; touched only on the owner thread."""
 
     def __init__(self) -> None:
         self.ctx: Any = None
         self.error: str | None = None
-        self.programs: dict[tuple, Any] = {}
-        self.textures: OrderedDict[tuple, Any] = OrderedDict()
-        self.samplers: dict[tuple[str, str], Any] = {}
-        self.targets: dict[tuple[int, int], tuple[Any, Any, Any]] = {}
-        self.inputs: dict[tuple, Any] = {}
-        self.buffers: dict[tuple, Any] = {}
-        self.empty_vao: dict[int, Any] = {}
+        self.cache = ByteLru(default_limit())  # programs, targets, inputs, buffers, textures
+        self.owners = Owners()
+        self.samplers: dict[tuple[str, str], Any] = {}  # at most 2 filters x 3 wraps
         self.scratch: Any = None
-        self._sampler_parameteri: Any = None
-        # per-Program caches (IR Programs are unhashable dataclasses: keyed by id, with a
-        # weakref so a recycled id is never mistaken for the old program)
-        self.emitted: dict[tuple[int, str, bool], tuple[weakref.ref, Any]] = {}
+        self._procs: dict[str, Any] = {}
+        # per-Program emitted code, by owner token (dropped when the program is collected)
+        self.emitted: dict[tuple[int, str, bool], Any] = {}
 
     def context(self) -> Any:
         if self.ctx is not None:
@@ -100,50 +110,61 @@ class _Gl:
             raise GlUnavailable(self.error) from exc
         if self.ctx.version_code < 330:
             self.error = f"OpenGL {self.ctx.version_code} is older than 3.3 ({self.ctx.info['GL_RENDERER']})"
+            self.ctx.release()
             self.ctx = None
             raise GlUnavailable(self.error)
         return self.ctx
 
-    # -- raw GL for what moderngl does not expose (mirrored repeat)
+    # -- raw GL for what moderngl does not expose (mirrored repeat, glIs* for the tests)
+
+    def proc(self, name: str, proto: Any) -> Any:
+        fn = self._procs.get(name)
+        if fn is None:
+            addr = _egl().eglGetProcAddress(name.encode())
+            if not addr:
+                raise GlUnavailable(f"eglGetProcAddress found no {name}")
+            fn = self._procs[name] = proto(addr)
+        return fn
 
     def sampler_parameteri(self, glo: int, pname: int, value: int) -> None:
-        if self._sampler_parameteri is None:
-            addr = _egl().eglGetProcAddress(b"glSamplerParameteri")
-            if not addr:
-                raise GlUnavailable("eglGetProcAddress found no glSamplerParameteri")
-            proto = ctypes.CFUNCTYPE(None, ctypes.c_uint, ctypes.c_uint, ctypes.c_int)
-            self._sampler_parameteri = proto(addr)
-        self._sampler_parameteri(glo, pname, value)
+        proto = ctypes.CFUNCTYPE(None, ctypes.c_uint, ctypes.c_uint, ctypes.c_int)
+        self.proc("glSamplerParameteri", proto)(glo, pname, value)
 
-    @contextlib.contextmanager
-    def current(self) -> Iterator[Any]:
-        """This context made current for the block; whatever EGL context was current before
-        (another moderngl context used without `with`) is current again afterwards."""
-        ctx = self.context()
-        egl = _egl()
-        saved = (egl.eglGetCurrentDisplay(), egl.eglGetCurrentSurface(_EGL_DRAW),
-                 egl.eglGetCurrentSurface(_EGL_READ), egl.eglGetCurrentContext())
-        try:
-            with ctx:
-                yield ctx
-        finally:
-            if saved[3] and saved[3] != egl.eglGetCurrentContext():
-                egl.eglMakeCurrent(*saved)
-
-    def cached(self, program: ir.Program, key: str, flag: bool, make: Any) -> Any:
-        k = (id(program), key, flag)
+    def cached(self, program: ir.Program, key: str, flag: bool, make: Callable[[], T]) -> T:
+        k = (self.owners.token(program), key, flag)
         hit = self.emitted.get(k)
-        if hit is not None and hit[0]() is program:
-            return hit[1]
-        value = make()
-        if len(self.emitted) > 512:  # forget what belonged to programs that are gone
-            self.emitted = {key: v for key, v in self.emitted.items() if v[0]() is not None}
-        self.emitted[k] = (weakref.ref(program), value)
-        return value
+        if hit is None:
+            hit = self.emitted[k] = make()
+        return hit
+
+    def drain(self) -> None:
+        """Release what belonged to programs collected since the last job."""
+        for tok in self.owners.drain():
+            self.cache.forget_owner(tok)
+            for k in [k for k in self.emitted if k[0] == tok]:
+                del self.emitted[k]
 
 
 _GL = _Gl()
 _EGL_DRAW, _EGL_READ = 0x3059, 0x305A
+
+
+def _after_fork() -> None:
+    global _GL
+    _GL = _Gl()  # the parent's context and objects don't exist in the child's driver
+
+
+_OWNER = OwnerThread("shaderkit-gl", on_fork=_after_fork)
+_GL.owners.on_dead = lambda: _OWNER.post(_GL.drain)
+
+
+def _on_gl(fn: Callable[..., T], *args: Any) -> T:
+    """`fn(*args)` on the GL thread, after releasing what collected programs left."""
+    def job() -> T:
+        _GL.drain()
+        return fn(*args)
+
+    return _OWNER.call(job)
 
 
 @functools.cache
@@ -159,12 +180,32 @@ def _egl() -> Any:
     return lib
 
 
+@contextlib.contextmanager
+def preserve_current_context() -> Iterator[None]:
+    """The calling thread's current EGL display, draw / read surfaces and context, as they were
+    on entry, current again on exit (also when nothing was current: then nothing is). For code
+    that must make its own context current on the caller's thread (the renderer): moderngl's
+    `with ctx:` leaves *no* context current on exit, and creating a context makes it current."""
+    egl = _egl()
+    saved = (egl.eglGetCurrentDisplay(), egl.eglGetCurrentSurface(_EGL_DRAW),
+             egl.eglGetCurrentSurface(_EGL_READ), egl.eglGetCurrentContext())
+    try:
+        yield
+    finally:
+        now = (egl.eglGetCurrentDisplay(), egl.eglGetCurrentSurface(_EGL_DRAW),
+               egl.eglGetCurrentSurface(_EGL_READ), egl.eglGetCurrentContext())
+        if now != saved:
+            if saved[3]:
+                egl.eglMakeCurrent(*saved)
+            elif now[0]:
+                egl.eglMakeCurrent(now[0], None, None, None)  # nothing was current: release ours
+
+
 def available() -> bool:
     return unavailable_reason() is None
 
 
-def unavailable_reason() -> str | None:
-    """None when a GL context can be made, else why not (for skips)."""
+def _reason() -> str | None:
     try:
         _GL.context()
     except GlUnavailable as exc:
@@ -172,12 +213,51 @@ def unavailable_reason() -> str | None:
     return None
 
 
+def unavailable_reason() -> str | None:
+    """None when a GL context can be made, else why not (for skips)."""
+    return _on_gl(_reason)
+
+
 def describe() -> str:
     """What runs the GLSL here, e.g. 'OpenGL: llvmpipe (LLVM 15.0.6, 256 bits) / 4.5 (Core
     Profile) Mesa 22.3.6'."""
-    with _GL.current() as ctx:
-        info = ctx.info
+    info = _on_gl(lambda: dict(_GL.context().info))
     return f"OpenGL: {info['GL_RENDERER']} / {info['GL_VERSION']}"
+
+
+def set_cache_limit(nbytes: int) -> int:
+    """Bound what the GL runtime keeps between runs to `nbytes` (enforced at the end of the
+    next run, least recently used first); returns the previous limit."""
+    if isinstance(nbytes, bool) or not isinstance(nbytes, int) or nbytes < 0:
+        raise ValueError(f"set_cache_limit: nbytes must be an int >= 0, got {nbytes!r}")
+
+    def job() -> int:
+        old, _GL.cache.limit = _GL.cache.limit, nbytes
+        _GL.cache.trim()
+        return old
+
+    return _on_gl(job)
+
+
+def cache_stats() -> dict[str, int]:
+    """What the GL runtime holds now: entries by kind (`program`, `target`, `input`, `buffer`,
+    `texture`), `bytes` (as counted), `limit`, and `effects` (programs with a live token)."""
+    def job() -> dict[str, int]:
+        counts = {k: 0 for k in ("program", "target", "input", "buffer", "texture")}
+        counts.update(_GL.cache.counts())
+        return {**counts, "bytes": _GL.cache.total, "limit": _GL.cache.limit, "effects": _GL.owners.live(),
+                "emitted": len(_GL.emitted)}
+
+    return _on_gl(job)
+
+
+def _gl_object_exists(kind: str, glo: int) -> bool:
+    """The driver's answer (glIsProgram / glIsFramebuffer / glIsTexture / glIsBuffer): whether
+    a GL object name is still alive. For tests of the release rules."""
+    proto = ctypes.CFUNCTYPE(ctypes.c_ubyte, ctypes.c_uint)
+    name = {"program": "glIsProgram", "framebuffer": "glIsFramebuffer", "texture": "glIsTexture",
+            "buffer": "glIsBuffer", "vertex_array": "glIsVertexArray"}[kind]
+    return bool(_on_gl(lambda: _GL.proc(name, proto)(glo)))
 
 
 # ---------------------------------------------------------------------------------------------
@@ -213,11 +293,37 @@ def _line_text(emitted: Emitted, line: int) -> str:
     return lines[line - 1].strip() if 1 <= line <= len(lines) else "?"
 
 
-def _program(emitted: Emitted, fragment: str | None, varyings: tuple[str, ...], what: str) -> Any:
-    key = (emitted.text, fragment, varyings)
-    prog = _GL.programs.get(key)
-    if prog is not None:
-        return prog
+class _Prog:
+    """A linked program and its attribute-less vertex array (made on first use)."""
+
+    def __init__(self, prog: Any) -> None:
+        self.prog, self.vao = prog, None
+
+    def empty_vao(self) -> Any:
+        if self.vao is None:
+            self.vao = _GL.context().vertex_array(self.prog, [])
+        return self.vao
+
+    def release(self) -> None:
+        if self.vao is not None:
+            self.vao.release()
+        self.prog.release()
+
+
+def _release(obj: Any) -> None:
+    obj.release()
+
+
+def _release_all(objs: tuple[Any, ...]) -> None:
+    for o in objs:
+        o.release()
+
+
+def _program(owner: int, emitted: Emitted, fragment: str | None, varyings: tuple[str, ...], what: str) -> _Prog:
+    key = ("program", emitted.text, fragment, varyings)
+    hit = _GL.cache.get(key, owner)
+    if hit is not None:
+        return hit
     ctx = _GL.context()
     import moderngl
 
@@ -228,8 +334,7 @@ def _program(emitted: Emitted, fragment: str | None, varyings: tuple[str, ...], 
             prog = ctx.program(vertex_shader=_FULLSCREEN_VS, fragment_shader=fragment)
     except moderngl.Error as exc:
         raise ShaderkitError(driver_diagnostics(str(exc), emitted, what)) from None
-    _GL.programs[key] = prog
-    return prog
+    return _GL.cache.put(key, _Prog(prog), PROGRAM_BYTES, _Prog.release, "program", owner)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -239,24 +344,23 @@ def _program(emitted: Emitted, fragment: str | None, varyings: tuple[str, ...], 
 def _texture(image: np.ndarray) -> Any:
     """An RGBA32F texture holding `mip_chain(image)` (every level uploaded, none generated)."""
     data = rgba(image)
-    key = (data.shape, hashlib.blake2b(data.tobytes(), digest_size=16).digest())
-    tex = _GL.textures.get(key)
+    key = ("texture", data.shape, hashlib.blake2b(data.tobytes(), digest_size=16).digest())
+    tex = _GL.cache.get(key)
     if tex is not None:
-        _GL.textures.move_to_end(key)
         return tex
     ctx = _GL.context()
     levels = mip_chain(data)
     h, w = data.shape[:2]
     tex = ctx.texture((w, h), 4, levels[0].tobytes(), dtype="f4")
-    if len(levels) > 1:
-        tex.build_mipmaps()  # allocates every level; each is overwritten with our own below
-        for k, lvl in enumerate(levels[1:], start=1):
-            tex.write(lvl.tobytes(), level=k)
-    _GL.textures[key] = tex
-    while len(_GL.textures) > _TEXTURE_CACHE:
-        _, old = _GL.textures.popitem(last=False)
-        old.release()
-    return tex
+    try:
+        if len(levels) > 1:
+            tex.build_mipmaps()  # allocates every level; each is overwritten with our own below
+            for k, lvl in enumerate(levels[1:], start=1):
+                tex.write(lvl.tobytes(), level=k)
+    except BaseException:
+        tex.release()
+        raise
+    return _GL.cache.put(key, tex, sum(lvl.nbytes for lvl in levels), _release, "texture")
 
 
 def _sampler(filt: str, wrap: str) -> Any:
@@ -277,14 +381,15 @@ def _sampler(filt: str, wrap: str) -> Any:
 
 
 def _buffer(key: tuple, data: bytes) -> Any:
-    buf = _GL.buffers.get(key)
-    if buf is None or buf.size != len(data):
-        if buf is not None:
-            buf.release()
-        buf = _GL.buffers[key] = _GL.context().buffer(data)
-    else:
+    """A cached buffer holding `data` (replaced when the size changes). The old one leaves the
+    cache before the new one is made, so a failure can't leave a released buffer cached."""
+    key = ("buffer",) + key
+    buf = _GL.cache.get(key)
+    if buf is not None and buf.size == len(data):
         buf.write(data)
-    return buf
+        return buf
+    _GL.cache.discard(key)
+    return _GL.cache.put(key, _GL.context().buffer(data), len(data), _release, "buffer")
 
 
 def _bind_resources(prog: Any, prep: Prepared, program: ir.Program, blocks: dict[str, str],
@@ -316,13 +421,6 @@ def _scratch_target() -> None:
     _GL.scratch.use()
 
 
-def _empty_vao(prog: Any) -> Any:
-    vao = _GL.empty_vao.get(id(prog))
-    if vao is None:
-        vao = _GL.empty_vao[id(prog)] = _GL.context().vertex_array(prog, [])
-    return vao
-
-
 # ---------------------------------------------------------------------------------------------
 # Stages
 
@@ -334,10 +432,12 @@ def _run_vertex(program: ir.Program, entry: str, prep: Prepared) -> dict[str, np
     import moderngl
 
     ctx = _GL.context()
+    owner = _GL.owners.token(program)
     emitted = _GL.cached(program, entry, False, lambda: emit_glsl(program, entry, "glsl330"))
     outs, attrs, blocks = _GL.cached(program, entry + "#vary", False, lambda: vertex_varyings(program, entry))
     _, samplers = _GL.cached(program, entry + "#names", False, lambda: glsl_resource_names(program, entry))
-    prog = _program(emitted, None, tuple(v for _, v in outs), f"{entry} (glsl330 vertex shader)")
+    p = _program(owner, emitted, None, tuple(v for _, v in outs), f"{entry} (glsl330 vertex shader)")
+    prog = p.prog
     _bind_resources(prog, prep, program, blocks, samplers)
     n = prep.n
     content = []
@@ -351,36 +451,40 @@ def _run_vertex(program: ir.Program, entry: str, prep: Prepared) -> dict[str, np
         content.append((buf, f"{k}{_FMT[spec['kind']]}", glsl))
     out_specs = [(f, prep.iface.outputs[f]) for f, _ in outs]
     dtype = np.dtype([(f, _NP[s["kind"]], (int(np.prod(s["shape"])) if s["shape"] else 1,)) for f, s in out_specs])
-    out_buf = _buffer(("tfb", dtype.itemsize * n), bytes(dtype.itemsize * n))
-    vao = ctx.vertex_array(prog, content) if content else _empty_vao(prog)
-    _scratch_target()
-    vao.transform(out_buf, mode=moderngl.POINTS, vertices=n)
-    if content:
-        vao.release()
+    out_buf = _buffer(("tfb",), bytes(dtype.itemsize * n))  # one, resized: not one per size
+    vao = ctx.vertex_array(prog, content) if content else p.empty_vao()
+    try:
+        _scratch_target()
+        vao.transform(out_buf, mode=moderngl.POINTS, vertices=n)
+    finally:
+        if content:
+            vao.release()  # its own, per run: released on failure too
     rec = np.frombuffer(out_buf.read(), dtype=dtype, count=n)
     return {f: prep.shape_output(f, np.ascontiguousarray(rec[f]).reshape((n, -1))) for f, _ in out_specs}
 
 
 def _target(h: int, w: int) -> tuple[Any, Any, Any]:
-    t = _GL.targets.get((h, w))
+    key = ("target", h, w)
+    t = _GL.cache.get(key)
     if t is None:
         ctx = _GL.context()
         color = ctx.texture((w, h), 4, dtype="f4")
         alive = ctx.texture((w, h), 1, dtype="f4")
-        t = _GL.targets[(h, w)] = (ctx.framebuffer(color_attachments=[color, alive]), color, alive)
+        fbo = ctx.framebuffer(color_attachments=[color, alive])
+        t = _GL.cache.put(key, (fbo, color, alive), h * w * 20, _release_all, "target")
     return t
 
 
 def _input_texture(slot: int, kind: Kind, h: int, w: int, data: np.ndarray) -> Any:
-    key = (slot, kind, h, w)
-    tex = _GL.inputs.get(key)
+    key = ("input", slot, kind, h, w)
+    tex = _GL.cache.get(key)
     dt = {Kind.FLOAT: "f4", Kind.INT: "i4", Kind.UINT: "u4"}[kind]
     if tex is None:
         import moderngl
 
         tex = _GL.context().texture((w, h), 4, dtype=dt)
         tex.filter = (moderngl.NEAREST, moderngl.NEAREST)  # integer textures are incomplete otherwise
-        _GL.inputs[key] = tex
+        _GL.cache.put(key, tex, h * w * 16, _release, "input")
     tex.write(data.tobytes())
     return tex
 
@@ -398,10 +502,12 @@ def _run_fragment(program: ir.Program, entry: str, prep: Prepared) -> dict[str, 
     import moderngl
 
     ctx = _GL.context()
+    owner = _GL.owners.token(program)
     explicit = any(f.get("builtin") == "position" and k in prep.inputs for k, f in prep.iface.inputs.items())
     harness: FragmentHarness = _GL.cached(program, entry, explicit,
                                           lambda: emit_fragment_harness(program, entry, explicit))
-    prog = _program(harness.emitted, harness.emitted.text, (), f"{entry} (glsl330 fragment harness)")
+    p = _program(owner, harness.emitted, harness.emitted.text, (), f"{entry} (glsl330 fragment harness)")
+    prog = p.prog
     _bind_resources(prog, prep, program, harness.blocks, harness.textures)
     h, w = prep.padded_target  # even: every 2x2 quad lies inside the target
     n = h * w
@@ -420,7 +526,7 @@ def _run_fragment(program: ir.Program, entry: str, prep: Prepared) -> dict[str, 
     fbo.viewport = (0, 0, w, h)
     fbo.clear(0.0, 0.0, 0.0, 0.0)
     ctx.disable(moderngl.BLEND | moderngl.DEPTH_TEST | moderngl.CULL_FACE)
-    _empty_vao(prog).render(moderngl.TRIANGLES, vertices=3)
+    p.empty_vao().render(moderngl.TRIANGLES, vertices=3)
     # row 0 of the read is window y = 0, the lanes' row 0 (the contract's convention)
     col = np.frombuffer(fbo.read(components=4, attachment=0, dtype="f4"), np.float32).reshape(n, 4)
     out = {"color": prep.shape_output("color", prep.crop(col).copy())}
@@ -428,6 +534,19 @@ def _run_fragment(program: ir.Program, entry: str, prep: Prepared) -> dict[str, 
         flag = np.frombuffer(fbo.read(components=1, attachment=1, dtype="f4"), np.float32)
         out["discarded"] = prep.shape_output("discarded", prep.crop(flag) == 0.0)
     return out
+
+
+def _run_job(program: ir.Program, entry: str, prep: Prepared) -> dict[str, np.ndarray]:
+    ctx = _GL.context()
+    try:
+        if prep.iface.entry.stage is ir.Stage.VERTEX:
+            return _run_vertex(program, entry, prep)
+        return _run_fragment(program, entry, prep)
+    except BaseException:
+        ctx.clear_errors()  # a failed call's GL error must not be reported by the next run
+        raise
+    finally:
+        _GL.cache.trim()  # after the run: nothing it uses is released under it
 
 
 def run_gl(
@@ -441,16 +560,16 @@ def run_gl(
     """Run `entry` of `program` (an IR `Program`, or an `Effect`) on OpenGL; the arguments and
     the result are exactly `run_numpy`'s. Raises `ShaderInputError` for bad arguments,
     `ShaderkitError` when the driver rejects the shader, `GlUnavailable` without a context or
-    for compute entries."""
+    for compute entries. Safe from any thread (the work runs on the GL thread; see the module
+    docstring); the caller's own current GL context is left as it was."""
     program = getattr(program, "program", program)
     prep = prepare(program, entry, inputs, uniforms, textures, grid)
     stage = prep.iface.entry.stage
     if stage is ir.Stage.COMPUTE:
         raise GlUnavailable("glsl330 has no compute stage; compute entries run on NumPy and WebGPU")
-    # Made current around each run: another moderngl context in the process (a renderer's, a
-    # test's) takes over the thread's current context when it is created or entered.
-    with _GL.current():
-        if stage is ir.Stage.VERTEX:
-            return _run_vertex(program, entry, prep)
-        return _run_fragment(program, entry, prep)
-
+    if prep.n == 0:
+        reason = unavailable_reason()
+        if reason is not None:
+            raise GlUnavailable(reason)
+        return empty_outputs(prep)
+    return _on_gl(_run_job, program, entry, prep)
