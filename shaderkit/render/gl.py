@@ -7,14 +7,17 @@ RGBA16F / RGBA32F textures; a target sampled at a level other than 0 gets its mi
 regenerated after every pass that draws into it; feedback targets have two copies (see
 `frame.PingPong`). The frame plan (`frame.plan_frame`) decides what is drawn in which order.
 
-The context is this renderer's own and is made current around each call (`with ctx:`), so it
-coexists with `shaderkit.runtime.gl`'s context in one process.
+The context is this renderer's own and is made current around each call, on the calling thread;
+whatever EGL context that thread had current before (a user's own moderngl context) is current
+again afterwards (`shaderkit.runtime.gl.preserve_current_context`), also after creating it.
 """
 
 from __future__ import annotations
 
+import contextlib
 import ctypes
 import ctypes.util
+from collections.abc import Iterator
 from dataclasses import dataclass
 from typing import Any
 
@@ -28,7 +31,7 @@ from shaderkit.render.geometry import mesh_data, vertex_inputs
 from shaderkit.render.images import rgba8_levels
 from shaderkit.render.model import SCREEN, EffectUse, Scene, Target, TextureSource
 from shaderkit.render.procedural import procedural
-from shaderkit.runtime.gl import GlUnavailable, driver_diagnostics
+from shaderkit.runtime.gl import GlUnavailable, driver_diagnostics, preserve_current_context
 from shaderkit.runtime.uniforms import pack_block
 
 __all__ = ["GlRenderer"]
@@ -93,7 +96,8 @@ class GlRenderer:
         try:
             import moderngl
 
-            self.ctx = moderngl.create_context(standalone=True, backend="egl")
+            with preserve_current_context():  # creating a context makes it current
+                self.ctx = moderngl.create_context(standalone=True, backend="egl")
         except Exception as exc:  # ImportError, or moderngl.Error when EGL finds no display
             raise GlUnavailable(f"no OpenGL context through EGL: {type(exc).__name__}: {exc}") from exc
         self.scene, self.size = scene, size
@@ -106,7 +110,7 @@ class GlRenderer:
         self.samplers: dict[tuple[str, str, bool], Any] = {}
         self.ubos: dict[tuple, Any] = {}
         self._procs: dict[str, Any] = {}
-        with self.ctx:
+        with self._current():
             self.screen = _Surface(self.ctx, size, "rgba8", self.msaa, 1, False)
             self.targets = {n: self._target(t) for n, t in scene.targets.items()}
             self.pingpong = PingPong(list(scene.targets), scene.feedback)
@@ -124,6 +128,13 @@ class GlRenderer:
             s.end(k)
         return s
 
+    @contextlib.contextmanager
+    def _current(self) -> Iterator[None]:
+        """This renderer's context current for the block; the caller's current again after
+        (moderngl's `with ctx:` alone leaves none current)."""
+        with preserve_current_context(), self.ctx:
+            yield
+
     def __enter__(self) -> GlRenderer:
         return self
 
@@ -132,11 +143,12 @@ class GlRenderer:
 
     def release(self) -> None:
         if self.ctx is not None:
-            self.ctx.release()
+            with preserve_current_context():
+                self.ctx.release()
             self.ctx = None
 
     def describe(self) -> str:
-        with self.ctx:
+        with self._current():
             info = self.ctx.info
         return f"OpenGL: {info['GL_RENDERER']} / {info['GL_VERSION']}"
 
@@ -247,7 +259,7 @@ class GlRenderer:
     # -- drawing
 
     def frame(self, t: float) -> np.ndarray:
-        with self.ctx:
+        with self._current():
             for plan in plan_frame(self.scene, t, self.size):
                 for _ in range(plan.pass_.iterations):
                     self._pass(plan)
@@ -262,7 +274,7 @@ class GlRenderer:
         import time
 
         out: dict[str, float] = {}
-        with self.ctx:
+        with self._current():
             for plan in plan_frame(self.scene, t, self.size):
                 start = time.perf_counter()
                 for _ in range(plan.pass_.iterations):
@@ -276,7 +288,7 @@ class GlRenderer:
     def read_target(self, name: str) -> np.ndarray:
         """The latest finished picture of target `name`, `(H, W, 4)` float32, row 0 at the bottom."""
         surface = self.targets[name]
-        with self.ctx:
+        with self._current():
             raw = surface.plain[self.pingpong.read(name)].read(components=4, dtype="f4")
         w, h = surface.size
         return np.frombuffer(raw, np.float32).reshape(h, w, 4).copy()

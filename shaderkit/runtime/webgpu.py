@@ -16,16 +16,27 @@ says so; the tolerance for that case is in docs/runtime.md).
 The wgpu instance is restricted to Vulkan unless `SHADERKIT_WGPU_BACKENDS` says otherwise
 (e.g. `GL`): wgpu's GL adapter makes its own EGL context current and breaks moderngl in the
 same process (ARCHITECTURE.md), so use it from a process without `shaderkit.runtime.gl`.
+
+Threads: wgpu has no per-thread current state (unlike GL: the device and queue may be used from
+any thread), but runs share cached buffers, targets and input textures, so one lock serialises
+every run (and every public call here) instead of an owner thread: the same safety for an
+uncontended lock's cost. Nothing here touches any GL context.
+
+Caches (`shaderkit.runtime.caches`): modules, pipelines, layouts, targets, input textures,
+buffers and uploaded textures are kept between runs, bounded by bytes (`set_cache_limit`,
+`SHADERKIT_RUNTIME_CACHE_MB`, 256 MB by default, least recently used released first, at the end
+of a run); an Effect's modules and pipelines are released when it is garbage-collected (at once
+when the runtime is idle, else at the start of the next call). A run of 0 invocations returns
+empty outputs: wgpu aborts the process on a 0-sized dispatch or buffer binding.
 """
 
 from __future__ import annotations
 
 import hashlib
 import os
-import weakref
-from collections import OrderedDict
-from collections.abc import Mapping
-from typing import Any
+import threading
+from collections.abc import Callable, Mapping
+from typing import Any, TypeVar
 
 import numpy as np
 
@@ -43,13 +54,15 @@ from shaderkit.backends.wgsl_harness import (
 from shaderkit.diagnostics import ShaderkitError
 from shaderkit.ir import nodes as ir
 from shaderkit.ir.types import Kind, Scalar, Vector
+from shaderkit.runtime.caches import PROGRAM_BYTES, ByteLru, Owners, default_limit, empty_outputs
 from shaderkit.runtime.inputs import Prepared, prepare, rgba
 from shaderkit.runtime.textures import mip_chain
 from shaderkit.runtime.uniforms import pack_block
 
-__all__ = ["WebGpuUnavailable", "available", "describe", "run_webgpu", "unavailable_reason"]
+__all__ = ["WebGpuUnavailable", "available", "cache_stats", "describe", "run_webgpu", "set_cache_limit",
+           "unavailable_reason"]
 
-_TEXTURE_CACHE = 32
+T = TypeVar("T")
 _WRAP = {"repeat": "repeat", "clamp": "clamp-to-edge", "mirror": "mirror-repeat"}
 
 
@@ -64,15 +77,18 @@ class _Wgpu:
         self.error: str | None = None
         self.texture_format = "rgba32float"
         self.float_targets = True  # False: the adapter can't render to rgba32float (bits via rgba32uint)
-        self.modules: dict[str, Any] = {}
-        self.pipelines: dict[tuple, Any] = {}
-        self.layouts: dict[tuple, Any] = {}
-        self.textures: OrderedDict[tuple, Any] = OrderedDict()
-        self.samplers: dict[tuple[str, str], Any] = {}
-        self.buffers: dict[tuple, Any] = {}
-        self.targets: dict[tuple[int, int], tuple[Any, Any]] = {}
-        self.inputs: dict[tuple, tuple[Any, Any]] = {}
-        self.harnesses: dict[tuple[int, str, bool], tuple[weakref.ref, WgslHarness]] = {}
+        # modules, pipelines, layouts, targets, inputs, buffers, textures
+        self.cache = ByteLru(default_limit())
+        self.owners = Owners()
+        self.samplers: dict[tuple[str, str], Any] = {}  # at most 2 filters x 3 wraps
+        self.harnesses: dict[tuple[int, str, bool, bool], WgslHarness] = {}  # by owner token
+
+    def drain(self) -> None:
+        """Release what belonged to programs collected since the last call (lock held)."""
+        for tok in self.owners.drain():
+            self.cache.forget_owner(tok)
+            for k in [k for k in self.harnesses if k[0] == tok]:
+                del self.harnesses[k]
 
     def get_device(self) -> Any:
         if self.device is not None:
@@ -99,13 +115,46 @@ class _Wgpu:
 
 
 _W = _Wgpu()
+_LOCK = threading.Lock()  # not re-entrant: public functions take it, internal ones never do
+
+
+def _locked(fn: Callable[..., T], *args: Any) -> T:
+    with _LOCK:
+        _W.drain()
+        return fn(*args)
+
+
+def _release_when_idle() -> None:
+    """A program was collected (any thread, maybe inside a run): release its objects now if no
+    call is running, else the next call does."""
+    if _LOCK.acquire(blocking=False):
+        try:
+            _W.drain()
+        finally:
+            _LOCK.release()
+
+
+_W.owners.on_dead = _release_when_idle
+
+
+def _after_fork() -> None:
+    global _W, _LOCK
+    _W, _LOCK = _Wgpu(), threading.Lock()  # the parent's device is not the child's
+    _W.owners.on_dead = _release_when_idle
+
+
+os.register_at_fork(after_in_child=_after_fork)
+
+
+def _drop(_: Any) -> None:
+    """wgpu-py objects are released when the last reference goes (no cycles hold them)."""
 
 
 def available() -> bool:
     return unavailable_reason() is None
 
 
-def unavailable_reason() -> str | None:
+def _reason() -> str | None:
     try:
         _W.get_device()
     except WebGpuUnavailable as exc:
@@ -113,26 +162,63 @@ def unavailable_reason() -> str | None:
     return None
 
 
+def unavailable_reason() -> str | None:
+    return _locked(_reason)
+
+
 def describe() -> str:
     """e.g. 'WebGPU: llvmpipe (LLVM 15.0.6, 256 bits) (CPU) via Vulkan, textures rgba32float'."""
-    _W.get_device()
-    info = _W.adapter.info
-    return (f"WebGPU: {info['device']} ({info['adapter_type']}) via {info['backend_type']}, "
-            f"textures {_W.texture_format}")
+    def job() -> str:
+        _W.get_device()
+        info = _W.adapter.info
+        return (f"WebGPU: {info['device']} ({info['adapter_type']}) via {info['backend_type']}, "
+                f"textures {_W.texture_format}")
+
+    return _locked(job)
 
 
 def texture_format() -> str:
     """`rgba32float`, or `rgba16float` where the device can't filter 32-bit floats."""
-    _W.get_device()
-    return _W.texture_format
+    def job() -> str:
+        _W.get_device()
+        return _W.texture_format
+
+    return _locked(job)
+
+
+def set_cache_limit(nbytes: int) -> int:
+    """Bound what the WebGPU runtime keeps between runs to `nbytes` (enforced at once and at
+    the end of every run, least recently used first); returns the previous limit."""
+    if isinstance(nbytes, bool) or not isinstance(nbytes, int) or nbytes < 0:
+        raise ValueError(f"set_cache_limit: nbytes must be an int >= 0, got {nbytes!r}")
+
+    def job() -> int:
+        old, _W.cache.limit = _W.cache.limit, nbytes
+        _W.cache.trim()
+        return old
+
+    return _locked(job)
+
+
+def cache_stats() -> dict[str, int]:
+    """What the WebGPU runtime holds now: entries by kind (`module`, `pipeline`, `layout`,
+    `target`, `input`, `buffer`, `texture`), `bytes` (as counted), `limit`, `effects`."""
+    def job() -> dict[str, int]:
+        counts = {k: 0 for k in ("module", "pipeline", "layout", "target", "input", "buffer", "texture")}
+        counts.update(_W.cache.counts())
+        return {**counts, "bytes": _W.cache.total, "limit": _W.cache.limit, "effects": _W.owners.live(),
+                "harnesses": len(_W.harnesses)}
+
+    return _locked(job)
 
 
 # ---------------------------------------------------------------------------------------------
 # Modules, pipelines, resources
 
 
-def _module(emitted: Emitted) -> Any:
-    mod = _W.modules.get(emitted.text)
+def _module(owner: int, emitted: Emitted) -> Any:
+    key = ("module", emitted.text)
+    mod = _W.cache.get(key, owner)
     if mod is not None:
         return mod
     import wgpu
@@ -143,8 +229,7 @@ def _module(emitted: Emitted) -> Any:
         mod = _W.device.create_shader_module(code=emitted.text, label="shaderkit-harness")
     except wgpu.GPUError as exc:
         raise ShaderkitError([parse_naga_error(str(getattr(exc, "message", None) or exc), emitted)]) from None
-    _W.modules[emitted.text] = mod
-    return mod
+    return _W.cache.put(key, mod, PROGRAM_BYTES, _drop, "module", owner)
 
 
 def _group0_entries(program: ir.Program, e: ir.EntryPoint, harness: WgslHarness) -> list[dict]:
@@ -184,26 +269,26 @@ def _group1_entries(stage: ir.Stage) -> list[dict]:
             {"binding": OUT_BINDING, "visibility": vis, "buffer": {"type": "storage"}}]
 
 
-def _layout(entries: list[dict]) -> Any:
-    key = repr(entries)
-    lay = _W.layouts.get(("bgl", key))
+def _layout(entries: list[dict]) -> tuple[str, Any]:
+    key = ("layout", repr(entries))
+    lay = _W.cache.get(key)
     if lay is None:
-        lay = _W.layouts[("bgl", key)] = _W.device.create_bind_group_layout(entries=entries)
-    return lay
+        lay = _W.cache.put(key, _W.device.create_bind_group_layout(entries=entries), 1024, _drop, "layout")
+    return key[1], lay
 
 
-def _pipeline(program: ir.Program, e: ir.EntryPoint, harness: WgslHarness) -> tuple[Any, Any, Any]:
-    g0 = _layout(_group0_entries(program, e, harness))
-    g1 = _layout(_group1_entries(e.stage)) if e.stage is not ir.Stage.COMPUTE else None
-    key = (harness.emitted.text, harness.entry, id(g0), id(g1))
-    hit = _W.pipelines.get(key)
+def _pipeline(owner: int, program: ir.Program, e: ir.EntryPoint, harness: WgslHarness) -> tuple[Any, Any, Any]:
+    k0, g0 = _layout(_group0_entries(program, e, harness))
+    k1, g1 = _layout(_group1_entries(e.stage)) if e.stage is not ir.Stage.COMPUTE else ("", None)
+    key = ("pipeline", harness.emitted.text, harness.entry, k0, k1)  # layouts by content: ids recycle
+    hit = _W.cache.get(key, owner)
     if hit is not None:
         return hit, g0, g1
     import wgpu
 
     from shaderkit.validate.naga import parse_naga_error
 
-    mod = _module(harness.emitted)
+    mod = _module(owner, harness.emitted)
     layout = _W.device.create_pipeline_layout(bind_group_layouts=[g0] + ([g1] if g1 is not None else []))
     try:
         if e.stage is ir.Stage.FRAGMENT:
@@ -220,16 +305,17 @@ def _pipeline(program: ir.Program, e: ir.EntryPoint, harness: WgslHarness) -> tu
         d = parse_naga_error(str(getattr(exc, "message", None) or exc), harness.emitted)
         d.notes.insert(0, f"while creating the {e.stage.value} pipeline for entry point {e.name!r}")
         raise ShaderkitError([d]) from None
-    _W.pipelines[key] = pipe
-    return pipe, g0, g1
+    return _W.cache.put(key, pipe, PROGRAM_BYTES, _drop, "pipeline", owner), g0, g1
 
 
 def _buffer(key: tuple, data: bytes, usage: int, size: int = 0) -> Any:
     """A cached buffer of at least `size` (or `len(data)`) bytes, holding `data` at 0."""
-    buf = _W.buffers.get(key)
+    key = ("buffer",) + key
+    buf = _W.cache.get(key)
     size = max(16, len(data), size)
     if buf is None or buf.size < size:
-        buf = _W.buffers[key] = _W.device.create_buffer(size=size, usage=usage)
+        _W.cache.discard(key)
+        buf = _W.cache.put(key, _W.device.create_buffer(size=size, usage=usage), size, _drop, "buffer")
     if data:
         _W.device.queue.write_buffer(buf, 0, data)
     return buf
@@ -240,10 +326,9 @@ def _texture_view(image: np.ndarray) -> Any:
 
     data = rgba(image)
     fmt = _W.texture_format
-    key = (fmt, data.shape, hashlib.blake2b(data.tobytes(), digest_size=16).digest())
-    view = _W.textures.get(key)
+    key = ("texture", fmt, data.shape, hashlib.blake2b(data.tobytes(), digest_size=16).digest())
+    view = _W.cache.get(key)
     if view is not None:
-        _W.textures.move_to_end(key)
         return view
     levels = mip_chain(data)
     h, w = data.shape[:2]
@@ -256,10 +341,8 @@ def _texture_view(image: np.ndarray) -> Any:
                                       {"offset": 0, "bytes_per_row": lw * px.itemsize * 4, "rows_per_image": lh},
                                       (lw, lh, 1))
     view = tex.create_view()
-    _W.textures[key] = view
-    while len(_W.textures) > _TEXTURE_CACHE:
-        _W.textures.popitem(last=False)
-    return view
+    nbytes = sum(lvl.size for lvl in levels) * (4 if fmt == "rgba32float" else 2)
+    return _W.cache.put(key, view, nbytes, _drop, "texture")
 
 
 def _sampler(filt: str, wrap: str) -> Any:
@@ -305,12 +388,13 @@ def _input_layers(prep: Prepared, slots: list[Slot], hh: int, ww: int) -> Any:
 
     # >= 2 layers: wgpu's GL backend guesses a 1-layer texture is a plain 2D one (and warns)
     layers = max(len(slots), 2)
-    key = ("layers", hh, ww, layers)
-    hit = _W.inputs.get(key)
+    key = ("input", hh, ww, layers)
+    hit = _W.cache.get(key)
     if hit is None:
         tex = _W.device.create_texture(size=(ww, hh, layers), format="rgba32uint",
                                        usage=wgpu.TextureUsage.TEXTURE_BINDING | wgpu.TextureUsage.COPY_DST)
-        hit = _W.inputs[key] = (tex, tex.create_view(dimension="2d-array"))
+        hit = _W.cache.put(key, (tex, tex.create_view(dimension="2d-array")), hh * ww * layers * 16, _drop,
+                           "input")
     tex, view = hit
     packed = _pack_slots(prep, slots, padded=True)
     if packed.shape[1] < layers:
@@ -327,15 +411,11 @@ def _unpack_slot(raw: np.ndarray, s: Slot) -> np.ndarray:
 
 
 def _harness(program: ir.Program, entry: str, explicit: bool) -> WgslHarness:
-    k = (id(program), entry, explicit, _W.float_targets)
+    k = (_W.owners.token(program), entry, explicit, _W.float_targets)
     hit = _W.harnesses.get(k)
-    if hit is not None and hit[0]() is program:
-        return hit[1]
-    h = emit_wgsl_harness(program, entry, explicit, uint_targets=not _W.float_targets)
-    if len(_W.harnesses) > 512:  # forget what belonged to programs that are gone
-        _W.harnesses = {key: v for key, v in _W.harnesses.items() if v[0]() is not None}
-    _W.harnesses[k] = (weakref.ref(program), h)
-    return h
+    if hit is None:
+        hit = _W.harnesses[k] = emit_wgsl_harness(program, entry, explicit, uint_targets=not _W.float_targets)
+    return hit
 
 
 # ---------------------------------------------------------------------------------------------
@@ -359,7 +439,7 @@ def _run_vertex(program: ir.Program, e: ir.EntryPoint, prep: Prepared) -> dict[s
     import wgpu
 
     h = _harness(program, e.name, False)
-    pipe, g0l, g1l = _pipeline(program, e, h)
+    pipe, g0l, g1l = _pipeline(_W.owners.token(program), program, e, h)
     n = prep.n
     sk_in = _buffer(("in",), _pack_slots(prep, h.inputs).tobytes(), _usage_in())
     params = _buffer(("params",), np.array([n, 0, 0, 0], np.uint32).tobytes(), _usage_params())
@@ -394,13 +474,14 @@ def _target_formats() -> list[dict]:
 def _target(hh: int, ww: int) -> tuple[Any, Any]:
     import wgpu
 
-    key = (hh, ww, _W.float_targets)
-    t = _W.targets.get(key)
+    key = ("target", hh, ww, _W.float_targets)
+    t = _W.cache.get(key)
     if t is None:
         usage = wgpu.TextureUsage.RENDER_ATTACHMENT | wgpu.TextureUsage.COPY_SRC
         color, alive = (f["format"] for f in _target_formats())
-        t = _W.targets[key] = (_W.device.create_texture(size=(ww, hh, 1), format=color, usage=usage),
-                               _W.device.create_texture(size=(ww, hh, 1), format=alive, usage=usage))
+        t = _W.cache.put(key, (_W.device.create_texture(size=(ww, hh, 1), format=color, usage=usage),
+                               _W.device.create_texture(size=(ww, hh, 1), format=alive, usage=usage)),
+                         hh * ww * 20, _drop, "target")
     return t
 
 
@@ -416,13 +497,13 @@ def _run_fragment(program: ir.Program, e: ir.EntryPoint, prep: Prepared) -> dict
     explicit = any(f.get("builtin") == "position" and k in prep.inputs for k, f in prep.iface.inputs.items())
     h = _harness(program, e.name, explicit)
     try:
-        pipe, g0l, g1l = _pipeline(program, e, h)
+        pipe, g0l, g1l = _pipeline(_W.owners.token(program), program, e, h)
     except ShaderkitError as exc:
         if not (_W.float_targets and "is not renderable" in str(exc)):
             raise
         _W.float_targets = False  # wgpu's GL backend: render the same bits through rgba32uint
         h = _harness(program, e.name, explicit)
-        pipe, g0l, g1l = _pipeline(program, e, h)
+        pipe, g0l, g1l = _pipeline(_W.owners.token(program), program, e, h)
     hh, ww = prep.padded_target  # even: every 2x2 quad lies inside the target
     bg0 = _group0(program, e, prep, g0l, [])
     bg1 = _W.device.create_bind_group(layout=g1l, entries=[
@@ -449,7 +530,7 @@ def _run_compute(program: ir.Program, e: ir.EntryPoint, prep: Prepared) -> dict[
     import wgpu
 
     h = _harness(program, e.name, False)
-    pipe, g0l, _ = _pipeline(program, e, h)
+    pipe, g0l, _ = _pipeline(_W.owners.token(program), program, e, h)
     t = e.return_type
     width = t.size if isinstance(t, Vector) else 1
     assert isinstance(t, (Scalar, Vector))
@@ -487,10 +568,19 @@ def run_webgpu(
     without an adapter."""
     program = getattr(program, "program", program)
     prep = prepare(program, entry, inputs, uniforms, textures, grid)
+    return _locked(_run_job, program, prep)
+
+
+def _run_job(program: ir.Program, prep: Prepared) -> dict[str, np.ndarray]:
     _W.get_device()
+    if prep.n == 0:
+        return empty_outputs(prep)  # a 0-sized dispatch or binding aborts the process in wgpu
     e = prep.iface.entry
-    if e.stage is ir.Stage.VERTEX:
-        return _run_vertex(program, e, prep)
-    if e.stage is ir.Stage.FRAGMENT:
-        return _run_fragment(program, e, prep)
-    return _run_compute(program, e, prep)
+    try:
+        if e.stage is ir.Stage.VERTEX:
+            return _run_vertex(program, e, prep)
+        if e.stage is ir.Stage.FRAGMENT:
+            return _run_fragment(program, e, prep)
+        return _run_compute(program, e, prep)
+    finally:
+        _W.cache.trim()  # after the run: nothing it uses is released under it
