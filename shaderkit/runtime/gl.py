@@ -149,9 +149,21 @@ _GL = _Gl()
 _EGL_DRAW, _EGL_READ = 0x3059, 0x305A
 
 
+_FORKED_AWAY: list[_Gl] = []
+
+
 def _after_fork() -> None:
+    """The parent's context is not the child's: start afresh, keeping the parent's objects
+    referenced and never released (a destructor calling into the driver after a fork can hang
+    on a lock another thread of the parent held)."""
     global _GL
-    _GL = _Gl()  # the parent's context and objects don't exist in the child's driver
+    _FORKED_AWAY.append(_GL)
+    started = _GL.ctx is not None
+    _GL = _Gl()
+    if started:  # seen: the child's first upload hangs in llvmpipe (its threads stay in the parent)
+        _GL.error = ("the OpenGL runtime was started in the parent before fork(); the driver's "
+                     "threads don't survive a fork: run GL work in a 'spawn'ed process")
+    _GL.owners.on_dead = lambda: _OWNER.post(_GL.drain)
 
 
 _OWNER = OwnerThread("shaderkit-gl", on_fork=_after_fork)

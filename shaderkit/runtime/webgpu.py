@@ -137,9 +137,20 @@ def _release_when_idle() -> None:
 _W.owners.on_dead = _release_when_idle
 
 
+_FORKED_AWAY: list[_Wgpu] = []
+
+
 def _after_fork() -> None:
+    """The parent's device is not the child's: start afresh, and keep the parent's objects
+    referenced, never released (their destructors would call into wgpu-native's state, whose
+    locks may have been held by the parent's other threads at the fork: a hang)."""
     global _W, _LOCK
-    _W, _LOCK = _Wgpu(), threading.Lock()  # the parent's device is not the child's
+    _FORKED_AWAY.append(_W)
+    started = _W.device is not None
+    _W, _LOCK = _Wgpu(), threading.Lock()
+    if started:
+        _W.error = ("the WebGPU runtime was started in the parent before fork(); wgpu-native's "
+                    "threads and locks don't survive a fork: run WebGPU work in a 'spawn'ed process")
     _W.owners.on_dead = _release_when_idle
 
 
