@@ -4,7 +4,9 @@ Run: python bench/bench_runtime.py [--runs N] [--size 64] [--effect library/crt.
 Target (issue 4): a 64x64 fragment run on GL and on WebGPU < 20 ms median after the first call.
 Baseline measured in the same process: the NumPy reference run of the same entry and inputs
 (ratios below are against it). The first call (context / device start, compile, pipeline) is
-reported separately: it is paid once per process and per shader.
+reported separately: it is paid once per process and per shader. Last, what thread safety costs
+a call (docs/runtime.md "Threads"): the GL runtime's owner-thread hand-off and the WebGPU lock,
+timed around an empty job.
 """
 
 from __future__ import annotations
@@ -26,6 +28,19 @@ def first_ms(fn: Callable[[], object]) -> float:
     t = time.perf_counter()
     fn()
     return (time.perf_counter() - t) * 1000
+
+
+def _noop() -> None:
+    pass
+
+
+def median_us(fn: Callable[[], object], n: int) -> float:
+    times = []
+    for _ in range(n):
+        t = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t)
+    return sorted(times)[n // 2] * 1e6
 
 
 def main() -> int:
@@ -65,6 +80,12 @@ def main() -> int:
         cold = first_ms(fn)
         results[name] = median_ms(fn, args.runs)
         print(f"  {name:<6} first call {cold:8.1f} ms   then {results[name]:7.2f} ms / run   [{drivers[name]}]")
+    # what thread safety costs a call: the GL owner-thread hand-off, the WebGPU lock (an empty job)
+    hops = {"glsl": lambda: gl._on_gl(_noop), "wgsl": lambda: webgpu._locked(_noop)}
+    for name, hop in hops.items():
+        if name in results:
+            print(f"  {name} thread-safety cost {median_us(hop, 2000):6.1f} us / call "
+                  f"({'owner-thread hand-off' if name == 'glsl' else 'lock'})")
     base = results["numpy"]
     ok = True
     for name in ("glsl", "wgsl"):
