@@ -410,3 +410,39 @@ def test_a_valid_effect_importing_a_sibling_opens_only_the_two_files_and_the_lib
     opened = {os.path.realpath(a) for e, a in r.events if e == "open"}
     assert opened == {os.path.realpath(main), os.path.realpath(tmp_path / "helpers.py"),
                       os.path.realpath(REPO / "library" / "noise.py")}, opened
+
+
+# ---------------------------------------------------------------------------------------------
+# Runtimes: empty runs (issue 19 item 12). Every library entry point with a 0 in its lead gets
+# NumPy's empty outputs from GL. WebGPU's 0-invocation runs (which aborted the process) are
+# tested in a child process: tests/regressions/test_regress_empty_runs.py.
+
+
+def _zero_cases():
+    from shaderkit.crossval import make_case
+
+    for path in sorted((REPO / "library").glob("*.py")):
+        effect = load(path)
+        for e in effect.program.entry_points:
+            if e.stage.value == "compute":
+                continue
+            case = make_case(effect.program, e.name, 4)
+            inputs = {k: v[:0] for k, v in case.inputs.items()}  # (0, ...) vertex, (0, 4, k) fragment
+            grid = (0, 4) if case.grid is not None else None
+            yield effect, e.name, inputs, case.textures, grid
+
+
+def test_every_library_entry_point_runs_empty_on_numpy_and_gl() -> None:
+    from shaderkit.runtime import gl
+    from shaderkit.runtime.numpy_runner import run_numpy
+
+    if gl.unavailable_reason() is not None:
+        pytest.skip(f"no OpenGL: {gl.unavailable_reason()}")
+    seen = 0
+    for effect, entry, inputs, textures, grid in _zero_cases():
+        ref = run_numpy(effect.numpy_module(), entry, inputs, textures=textures, grid=grid)
+        got = gl.run_gl(effect.program, entry, inputs, textures=textures, grid=grid)
+        assert {k: (v.shape, v.dtype) for k, v in got.items()} == {k: (v.shape, v.dtype) for k, v in ref.items()}
+        assert all(0 in v.shape for v in ref.values()), (effect.name, entry)
+        seen += 1
+    assert seen >= 12

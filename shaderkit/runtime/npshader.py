@@ -582,7 +582,7 @@ def _grid_view(x: np.ndarray) -> tuple[Grid | None, np.ndarray | None]:
 
 def _ddx_grid(a: np.ndarray) -> np.ndarray:
     w = a.shape[1]
-    if w < 2:
+    if w < 2 or a.shape[0] == 0:  # no quads (an empty (0, W) grid: nothing to divide by)
         return np.zeros_like(a)
     h, w2 = a.shape[0], w - w % 2
     out = np.empty(a.shape, a.dtype)  # C order, so the reshapes below are views
