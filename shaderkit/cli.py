@@ -60,6 +60,15 @@ def write_atomically(files: dict[Path, str]) -> None:
 # ---- compile --------------------------------------------------------------------------------
 
 
+def _check_constraints(effect) -> None:
+    """A malformed `requires(...)` is a mistake in the effect, so `compile` and `check` report
+    it too (with its line and column), not only `variants`, which enumerates with it."""
+    if effect.modules.root.requires:
+        from shaderkit.variants.space import space_of
+
+        space_of(effect.modules)  # raises ShaderkitError with every constraint's diagnostics
+
+
 def cmd_compile(args) -> int:
     from shaderkit.api import load
     from shaderkit.emit import parse_targets
@@ -76,6 +85,7 @@ def cmd_compile(args) -> int:
     for path in args.files:
         try:
             effect = load(path, options, args.include)
+            _check_constraints(effect)
             for t in targets:
                 for o in effect.outputs(t):
                     files[out_dir / o.filename] = o.emitted.text
@@ -120,6 +130,7 @@ def cmd_check(args) -> int:
     for path in args.files:
         try:
             base = load(path, pinned, args.include)
+            _check_constraints(base)
         except ShaderkitError as e:
             diags.extend(e.diagnostics)
             results.append({"effect": path, "ok": False})

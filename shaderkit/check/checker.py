@@ -474,6 +474,10 @@ class Checker:
             if t is None:
                 ok = False
                 continue
+            if p.default is not None and stage is None and not isinstance(t, TextureType) \
+                    and not (isinstance(t, StructType) and t.kind is StructKind.UNIFORMS) \
+                    and self.const_expr(mod, p.default, t, f"the default of `{p.name}`") is None:
+                ok = False  # checked here, not at a call that omits it: an unused default is reported too
             params.append((p.name, t, p.default, p.span))
         if d.returns is None:
             self.error("E035", f"`{d.name}` needs a return annotation", d.name_span, "e.g. `-> vec4`")

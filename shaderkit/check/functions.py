@@ -482,8 +482,12 @@ class ExprContext:
         if _kind(ta) in (Kind.INT, Kind.UINT) and _kind(tb) in (Kind.INT, Kind.UINT):
             av = F.value_of(a)
             if av is not None and bv is not None and isinstance(ta, Scalar) and int(bv) >= 0:
-                r = int(av) ** int(bv)
-                if r > INT32_MAX:
+                base, exp = int(av), int(bv)
+                # refused before it is computed: `9 ** 9 ** 9` would run for many minutes
+                if abs(base) > 1 and (abs(base).bit_length() - 1) * exp > 32:
+                    self.bail("E041", "the constant power does not fit in 32 bits", span)
+                r = base ** exp
+                if r > INT32_MAX or r < -INT32_MAX - 1:
                     self.bail("E041", "the constant power does not fit in 32 bits", span)
                 return ir.Literal(r, ta, span)
             self.bail("E048", f"`**` needs float operands, found `{ta}` and `{tb}`", op_span,

@@ -159,6 +159,27 @@ def _err(code: str, message: str, span: Span, hint: str | None = None) -> Shader
     return ShaderkitError([Diagnostic(code, message, span, hint)])
 
 
+# Option values are 32-bit; an integer past 64 bits in a constraint is a mistake, and refusing
+# it keeps every operation small (`9 ** 9 ** 9` would otherwise compute for many minutes).
+INT_BITS = 64
+
+
+def _bounded(v: Any) -> Any:
+    if isinstance(v, complex):  # `(-8) ** 0.5`: Python's answer is complex; constraints are real
+        raise ValueError("a negative number to a fractional power has no real value")
+    if isinstance(v, int) and v.bit_length() > INT_BITS:
+        raise OverflowError(f"the integer result is over {INT_BITS} bits")
+    return v
+
+
+def _bounded_pow(x: Any, y: Any) -> Any:
+    """`x ** y`, refused before it is computed when an integer result would pass INT_BITS."""
+    if isinstance(x, int) and isinstance(y, int) and y > 0 and abs(x) > 1 \
+            and (abs(x).bit_length() - 1) * y > INT_BITS:
+        raise OverflowError(f"the integer result is over {INT_BITS} bits")
+    return x ** y
+
+
 class _Compiler:
     """AST -> closure, with the static checks that make mistakes errors instead of surprises."""
 
@@ -272,7 +293,7 @@ class _Compiler:
 
     _ARITH: dict[str, Callable[[Any, Any], Any]] = {
         "+": operator.add, "-": operator.sub, "*": operator.mul, "/": operator.truediv,
-        "//": operator.floordiv, "%": operator.mod, "**": operator.pow,
+        "//": operator.floordiv, "%": operator.mod, "**": _bounded_pow,
     }
 
     def _binop(self, e: ast.BinOp) -> _Typed:
@@ -289,8 +310,8 @@ class _Compiler:
             if x is UNKNOWN or y is UNKNOWN:
                 return UNKNOWN
             try:
-                return op(x, y)
-            except (ZeroDivisionError, OverflowError) as exc:
+                return _bounded(op(x, y))
+            except (ZeroDivisionError, OverflowError, ValueError) as exc:
                 assignment = ", ".join(f"{k}={format_value(v)}" for k, v in env.items())
                 raise _err("E708", f"`{symbol}` fails in {self.what}: {exc}", span,
                            f"with {assignment}" if assignment else None) from None
