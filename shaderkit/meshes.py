@@ -6,6 +6,7 @@ A mesh is a dict of per-vertex arrays: `position (N, 3)`, `normal (N, 3)`, `uv (
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import numpy as np
@@ -139,42 +140,110 @@ def vertex_normals(pos: np.ndarray, idx: np.ndarray) -> np.ndarray:
     return n
 
 
+MAX_OBJ_BYTES = 256 << 20  # a mesh a renderer of library effects could draw is far smaller
+
+
+class ObjError(ValueError):
+    """A malformed Wavefront OBJ: `file:line: problem`, never the file's text."""
+
+
+def _obj_numbers(parts: list[str], lo: int, hi: int, where: str, what: str) -> list[float]:
+    n = len(parts) - 1
+    if not lo <= n <= hi:
+        want = f"{lo}" if lo == hi else f"{lo} to {hi}"
+        raise ObjError(f"{where}: `{parts[0]}` needs {want} numbers ({what}), found {n}")
+    try:
+        xs = [float(x) for x in parts[1:]]
+    except ValueError:
+        raise ObjError(f"{where}: `{parts[0]}` holds something that is not a number") from None
+    if not all(math.isfinite(x) and abs(x) <= _F32_MAX for x in xs):
+        raise ObjError(f"{where}: `{parts[0]}` holds a number that is not finite in float32 (nan, inf or too large)")
+    return xs
+
+
+_F32_MAX = 3.4028234663852886e38
+
+
+_PLURAL = {"vertex": "vertices", "texture coordinate": "texture coordinates", "normal": "normals"}
+
+
+def _obj_index(text: str, count: int, where: str, what: str) -> int:
+    """A 1-based (or negative, relative) OBJ index into `count` elements, as a 0-based one."""
+    try:
+        i = int(text)
+    except ValueError:
+        raise ObjError(f"{where}: a face's {what} index is not an integer") from None
+    if i == 0:
+        raise ObjError(f"{where}: a face's {what} index is 0 (OBJ indices start at 1; -1 is the last)")
+    k = i - 1 if i > 0 else count + i
+    if not 0 <= k < count:
+        raise ObjError(f"{where}: a face's {what} index {i} is out of range "
+                       f"({count} {_PLURAL[what]} defined before it)")
+    return k
+
+
 def load_obj(path: str | Path) -> Mesh:
-    """Positions, normals and uvs of a Wavefront OBJ (triangulated as fans; normals computed if absent)."""
-    vp, vt, vn = [], [], []
+    """Positions, normals and uvs of a Wavefront OBJ (triangulated as fans; normals computed if absent).
+
+    Strict, since a scene may name a file from anywhere: `v` takes 3 to 7 numbers (x y z; a w
+    or a vertex colour after them is ignored), `vt` 1 to 3 (u [v [w]]), `vn` exactly 3; every number
+    finite in float32; a face has 3 or more corners whose indices (1-based, or negative from
+    the end) name elements defined before it. Other statements (o, g, s, usemtl, l ...) are
+    ignored. Raises ObjError (`file:line: problem`) or OSError.
+    """
+    p = Path(path)
+    if p.stat().st_size > MAX_OBJ_BYTES:
+        raise ObjError(f"{p}: {p.stat().st_size} bytes is larger than the {MAX_OBJ_BYTES >> 20} MiB OBJ limit")
+    data = p.read_bytes()
+    try:
+        text = data.decode("utf-8-sig")
+    except UnicodeDecodeError as e:
+        raise ObjError(f"{p}: not a text file (invalid UTF-8 at byte {e.start})") from None
+    vp: list[list[float]] = []
+    vt: list[list[float]] = []
+    vn: list[list[float]] = []
     out_p, out_t, out_n, idx = [], [], [], []
     seen: dict[tuple, int] = {}
-    for raw in Path(path).read_text().splitlines():
+    for lineno, raw in enumerate(text.splitlines(), 1):
         parts = raw.split()
         if not parts or parts[0].startswith("#"):
             continue
+        where = f"{p}:{lineno}"
         if parts[0] == "v":
-            vp.append([float(x) for x in parts[1:4]])
+            vp.append(_obj_numbers(parts, 3, 7, where, "x y z [w], or x y z r g b")[:3])
         elif parts[0] == "vt":
-            vt.append([float(x) for x in parts[1:3]])
+            t = _obj_numbers(parts, 1, 3, where, "u [v [w]]")
+            vt.append([t[0], t[1] if len(t) > 1 else 0.0])
         elif parts[0] == "vn":
-            vn.append([float(x) for x in parts[1:4]])
+            vn.append(_obj_numbers(parts, 3, 3, where, "x y z"))
         elif parts[0] == "f":
+            if len(parts) < 4:
+                raise ObjError(f"{where}: a face needs at least 3 corners, found {len(parts) - 1}")
             corner = []
             for ref in parts[1:]:
-                fields = (ref.split("/") + ["", ""])[:3]
-                key = tuple(int(f) if f else 0 for f in fields)
+                fields = ref.split("/")
+                if len(fields) > 3 or not fields[0]:
+                    raise ObjError(f"{where}: a face corner is not v, v/vt, v//vn or v/vt/vn")
+                fields += [""] * (3 - len(fields))
+                i = _obj_index(fields[0], len(vp), where, "vertex")
+                t = _obj_index(fields[1], len(vt), where, "texture coordinate") if fields[1] else None
+                n = _obj_index(fields[2], len(vn), where, "normal") if fields[2] else None
+                key = (i, t, n)
                 if key not in seen:
-                    i, t, n = key
                     seen[key] = len(out_p)
-                    out_p.append(vp[i - 1 if i > 0 else i])
-                    out_t.append(vt[t - 1 if t > 0 else t] if t else [0.0, 0.0])
-                    out_n.append(vn[n - 1 if n > 0 else n] if n else None)
+                    out_p.append(vp[i])
+                    out_t.append(vt[t] if t is not None else [0.0, 0.0])
+                    out_n.append(vn[n] if n is not None else None)
                 corner.append(seen[key])
             for k in range(1, len(corner) - 1):
                 idx += [corner[0], corner[k], corner[k + 1]]
-    pos = np.array(out_p, float)
+    pos = np.array(out_p, float).reshape(-1, 3)
     index = np.array(idx, np.uint32)
     if any(n is None for n in out_n):
         nrm = vertex_normals(pos, index)
     else:
-        nrm = np.array(out_n, float)
+        nrm = np.array(out_n, float).reshape(-1, 3)
     tan = np.cross(np.array([0.0, 1.0, 0.0]), nrm)
     tan[np.linalg.norm(tan, axis=1) < 1e-6] = (1.0, 0.0, 0.0)
     tan /= np.linalg.norm(tan, axis=1, keepdims=True)
-    return _finish(pos, nrm, np.array(out_t, float), tan, index)
+    return _finish(pos, nrm, np.array(out_t, float).reshape(-1, 2), tan, index)

@@ -18,7 +18,7 @@ from typing import Any
 
 from shaderkit.diagnostics import Diagnostic, ShaderkitError, Span
 
-__all__ = ["cmd_render", "frame_paths", "parse_size", "register", "render_frames"]
+__all__ = ["cmd_render", "frame_paths", "frame_pattern", "parse_size", "register", "render_frames"]
 
 EPILOG = """\
 examples:
@@ -49,6 +49,9 @@ def register(subparsers: Any, common: Any = None, name: str = "render") -> None:
                    help="gl (moderngl, glsl330; default) or wgsl (wgpu, WGSL)")
     p.add_argument("--msaa", type=int, default=None, metavar="N", help="samples per pixel (0 = off; default: scene)")
     p.add_argument("--quiet", "-q", action="store_true", help="print nothing on success")
+    p.add_argument("--allow-outside-paths", action="store_true",
+                   help="let the scene name files outside its own folder (absolute paths, `..`): only for "
+                        "scenes you trust")
     p.set_defaults(run=cmd_render)
 
 
@@ -59,17 +62,37 @@ def _usage(message: str) -> None:
 
 
 def parse_size(text: str) -> tuple[int, int]:
-    m = re.fullmatch(r"\s*(\d+)\s*[xX]\s*(\d+)\s*", text)
-    if not m or not (0 < int(m.group(1)) <= 16384 and 0 < int(m.group(2)) <= 16384):
+    from shaderkit.render.schema import MAX_PICTURE_PIXELS, MAX_PICTURE_SIDE
+
+    m = re.fullmatch(r"\s*(\d{1,9})\s*[xX]\s*(\d{1,9})\s*", text)
+    if not m or not (0 < int(m.group(1)) and 0 < int(m.group(2))):
         raise ValueError(f"--size expects WIDTHxHEIGHT, e.g. 1280x720; got {text!r}")
-    return int(m.group(1)), int(m.group(2))
+    w, h = int(m.group(1)), int(m.group(2))
+    if w > MAX_PICTURE_SIDE or h > MAX_PICTURE_SIDE or w * h > MAX_PICTURE_PIXELS:
+        raise ValueError(f"--size {w}x{h} is too large: at most {MAX_PICTURE_SIDE} on a side and "
+                         f"{MAX_PICTURE_PIXELS} pixels (e.g. 8192x4096)")
+    return w, h
+
+
+# `%d`, `%4d`, `%04d`: the frame number; `%%`: a percent sign
+_FRAME_FIELD = re.compile(r"%(0?\d{0,2})d")
+
+
+def frame_pattern(name: str) -> bool | None:
+    """True: `name` holds one frame-number field (`%04d`); False: no `%` at all; None: a `%`
+    that is neither (`100%.png`), which is ambiguous for a sequence."""
+    if "%" not in name:
+        return False
+    rest = name.replace("%%", "")
+    fields = _FRAME_FIELD.findall(rest)
+    return True if len(fields) == 1 and "%" not in _FRAME_FIELD.sub("", rest) else None
 
 
 def frame_paths(out: Path, n: int) -> list[Path]:
     """Where the frames of a PNG sequence go: a `%0Nd` pattern, or `_NNNN` before the suffix."""
     if n == 1:
         return [out]
-    if "%" in out.name:
+    if frame_pattern(out.name):
         return [out.with_name(out.name % i) for i in range(n)]
     return [out.with_name(f"{out.stem}_{i:04d}{out.suffix or '.png'}") for i in range(n)]
 
@@ -122,8 +145,12 @@ def cmd_render(args: argparse.Namespace) -> int:
     gif = out.suffix.lower() == ".gif"
     if not gif and out.suffix.lower() not in (".png", ""):
         _usage(f"-o expects a .png or .gif file, got {args.output!r}")
+    if not gif and args.frames > 1 and frame_pattern(out.name) is None:
+        _usage(f"-o {args.output!r}: a `%` in a sequence's name must be one frame-number field such as "
+               "`%04d` (write `%%` for a percent sign)")
     t0 = time.perf_counter()
-    scene = load_scene(args.scene)  # ShaderkitError: reported by the CLI, exit 1, nothing written
+    # a ShaderkitError is reported by the CLI: exit 1, nothing written
+    scene = load_scene(args.scene, allow_outside=args.allow_outside_paths)
     size = size or scene.settings.size
     start = scene.settings.time if args.time is None else args.time
     times = [start + i / args.fps for i in range(args.frames)]

@@ -25,7 +25,7 @@ from shaderkit.diagnostics import ShaderkitError
 from shaderkit.ir import nodes as ir
 from shaderkit.render.frame import Draw, PassPlan, PingPong, plan_frame
 from shaderkit.render.geometry import mesh_data, vertex_inputs
-from shaderkit.render.images import rgba8_levels
+from shaderkit.render.images import check_device_size, rgba8_levels
 from shaderkit.render.model import SCREEN, EffectUse, Scene, Target, TextureSource
 from shaderkit.render.procedural import procedural
 from shaderkit.runtime.gl import GlUnavailable, driver_diagnostics
@@ -198,8 +198,9 @@ class GlRenderer:
         tex = self.images.get(src.name)
         if tex is None:
             img = src.image if src.image is not None else procedural(src.name.split(":", 1)[1])
+            h, w = img.shape[:2]
+            check_device_size(src.name, w, h, int(self.ctx.info["GL_MAX_TEXTURE_SIZE"]), "OpenGL")
             levels = rgba8_levels(img)
-            h, w = levels[0].shape[:2]
             tex = self.ctx.texture((w, h), 4, levels[0].tobytes(), dtype="f1")
             tex.use(location=0)
             for k, lvl in enumerate(levels[1:], start=1):

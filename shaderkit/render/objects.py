@@ -22,9 +22,15 @@ from shaderkit.render.values import BadValue, as_uniform, describe, did_you_mean
 __all__ = ["ObjectChecker"]
 
 
+def _inside(p: Path, root: Path) -> bool:
+    """`p` (symbolic links followed) lies in folder `root`."""
+    return p.resolve().is_relative_to(root.resolve())
+
+
 class ObjectChecker(Reporter):
-    def __init__(self, text: str, path: Path):
+    def __init__(self, text: str, path: Path, allow_outside: bool = False):
         super().__init__(text, path)
+        self.allow_outside = allow_outside
         self.effects: dict[tuple, CompiledEffect | None] = {}
 
     def objects(self, doc: dict, targets: dict[str, Target], lights: list[Light]) -> list[SceneObject]:
@@ -85,28 +91,49 @@ class ObjectChecker(Reporter):
             return MeshSpec(kind, params)
         if "obj" not in v:
             return None
-        p = self.resolve(v["obj"])
+        p = self.resolve(v["obj"], (*at, "obj"))
+        if p is None:
+            return None
         if not p.is_file():
             self.error("E805", (*at, "obj"), f"no such file `{v['obj']}`", notes=[f"looked for {p}"])
             return None
-        try:
-            from shaderkit.meshes import load_obj
+        from shaderkit.meshes import ObjError, load_obj
 
+        try:
             m = load_obj(p)
-            if len(m["indices"]) == 0:
-                raise ValueError("no faces")
-        except (OSError, ValueError, IndexError) as e:
-            self.error("E805", (*at, "obj"), f"cannot read OBJ `{v['obj']}`: {e}")
+        except OSError as e:
+            self.error("E805", (*at, "obj"), f"cannot read OBJ `{v['obj']}`: {e.strerror or e}")
+            return None
+        except ObjError as e:  # names the file and line, never echoes the file's text
+            self.error("E805", (*at, "obj"), f"bad OBJ file: {e}")
+            return None
+        if len(m["indices"]) == 0:
+            self.error("E805", (*at, "obj"), f"OBJ `{v['obj']}` has no faces")
             return None
         return MeshSpec("obj", (), p)
 
-    def resolve(self, rel: str) -> Path:
-        """A path relative to the scene file; `library/...` falls back to the bundled library."""
-        p = (self.path.parent / rel) if not Path(rel).is_absolute() else Path(rel)
-        if not p.exists() and Path(rel).parts[:1] == ("library",):
-            bundled = BUNDLED_LIBRARY.joinpath(*Path(rel).parts[1:])
-            if bundled.exists():
+    def resolve(self, rel: str, at: KeyPath) -> Path | None:
+        """The file a scene names: relative to the scene's folder, where `library/...` falls
+        back to the bundled library. Absolute paths and paths that leave the folder (`..`, a
+        symbolic link out) are refused unless `allow_outside`: a scene from somewhere else
+        must not make shaderkit read the machine's other files. Reported; None when refused."""
+        if not rel or "\0" in rel:
+            self.error("E805", at, "a file name must be a non-empty path without NUL bytes")
+            return None
+        given = Path(rel)
+        root = self.path.parent
+        p = given if given.is_absolute() else root / given
+        if not given.is_absolute() and not p.exists() and given.parts[:1] == ("library",):
+            bundled = BUNDLED_LIBRARY.joinpath(*given.parts[1:])
+            if bundled.exists() and _inside(bundled, BUNDLED_LIBRARY):
                 return bundled
+        if not self.allow_outside and not _inside(p, root):
+            where = "an absolute path" if given.is_absolute() else "outside the scene's folder"
+            self.error("E805", at, f"`{rel}` is {where}",
+                       "name files relative to the scene's folder, or render with --allow-outside-paths "
+                       "(load_scene(..., allow_outside=True)) if you trust this scene",
+                       [f"the scene's folder: {root.resolve()}"])
+            return None
         return p
 
     def load_effect(self, path: Path, at: KeyPath) -> CompiledEffect | None:
@@ -124,7 +151,9 @@ class ObjectChecker(Reporter):
 
     def effect_use(self, v: dict, at: KeyPath) -> EffectUse | None:
         rel = v["effect"]
-        path = self.resolve(rel)
+        path = self.resolve(rel, (*at, "effect"))
+        if path is None:
+            return None
         if not path.is_file():
             hint = None
             if not rel.endswith(".py"):
@@ -136,6 +165,10 @@ class ObjectChecker(Reporter):
                 looked.append(str(BUNDLED_LIBRARY.joinpath(*Path(rel).parts[1:])))
             self.error("E805", (*at, "effect"), f"unknown effect `{rel}` (no such file)", hint,
                        [f"looked for {' and '.join(looked)}"])
+            return None
+        if path.suffix != ".py":  # (an effect's diagnostics quote its lines: only effect files)
+            self.error("E805", (*at, "effect"), f"`{rel}` is not an effect: effects are .py files",
+                       f'e.g. "library/{Path(rel).stem}.py"')
             return None
         base = self.load_effect(path, at)
         if base is None:
@@ -240,7 +273,7 @@ class ObjectChecker(Reporter):
         return out
 
     def textures(self, t: dict, at: KeyPath, use: EffectUse, targets: dict[str, Target]) -> dict[str, TextureSource]:
-        from shaderkit.render.images import read_image
+        from shaderkit.render.images import ImageError, read_image
 
         known = [x.name for x in use.effect.program.textures]
         out: dict[str, TextureSource] = {}
@@ -268,10 +301,15 @@ class ObjectChecker(Reporter):
                     continue
                 out[k] = TextureSource("target", name)
             else:
-                p = self.resolve(raw)
+                p = self.resolve(raw, (*at, k))
+                if p is None:
+                    continue
+                if not p.is_file():
+                    self.error("E805", (*at, k), f"no such image file `{raw}`", notes=[f"looked for {p}"])
+                    continue
                 try:
                     img = read_image(p)
-                except (OSError, ValueError) as e:
+                except ImageError as e:  # the file's name and the problem, never its bytes
                     self.error("E805", (*at, k), f"cannot read image `{raw}`: {e}", notes=[f"looked for {p}"])
                     continue
                 out[k] = TextureSource("image", str(p), img)

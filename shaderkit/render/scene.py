@@ -42,19 +42,39 @@ from shaderkit.render.values import BadValue, as_float, as_uniform, describe, di
 __all__ = ["load_scene", "parse_scene"]
 
 
-def load_scene(path: str | Path) -> Scene:
-    """Read and check the scene at `path`."""
+MAX_SCENE_BYTES = 16 << 20  # a scene is a few kB of TOML; anything this large is not one
+
+
+def load_scene(path: str | Path, *, allow_outside: bool = False) -> Scene:
+    """Read and check the scene at `path`. The files it names must lie in the scene's folder
+    (or the bundled library) unless `allow_outside` (docs/render.md, "Paths")."""
     p = Path(path)
+    return parse_scene(_read_scene_text(p), p, allow_outside=allow_outside)
+
+
+def _read_scene_text(p: Path) -> str:
+    """The scene's text: UTF-8 (a BOM is skipped, as Python does), never a raw decode error."""
+    def fail(why: str) -> ShaderkitError:
+        return ShaderkitError([Diagnostic("E805", f"cannot read scene `{p}`: {why}", Span(str(p), 0, 0, 0, 0))])
+
     try:
-        text = p.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as e:
-        raise ShaderkitError([Diagnostic("E805", f"cannot read scene `{p}`: {e.strerror or e}",
-                                         Span(str(p), 0, 0, 0, 0))]) from None
-    return parse_scene(text, p)
+        if p.stat().st_size > MAX_SCENE_BYTES:
+            raise fail(f"{p.stat().st_size} bytes is too large for a scene file (limit {MAX_SCENE_BYTES >> 20} MiB)")
+        data = p.read_bytes()
+    except OSError as e:
+        raise fail(e.strerror or str(e)) from None
+    if data.startswith((b"\xff\xfe", b"\xfe\xff")):
+        raise fail("it is UTF-16 text; scene files are UTF-8 (TOML): save it as UTF-8")
+    if b"\0" in data:
+        raise fail("it is a binary file, not TOML text")
+    try:
+        return data.decode("utf-8-sig")
+    except UnicodeDecodeError as e:
+        raise fail(f"it is not UTF-8 text (invalid byte at offset {e.start}); scene files are UTF-8 (TOML)") from None
 
 
-def parse_scene(text: str, path: str | Path = "scene.toml") -> Scene:
-    return _Builder(text, Path(path)).build()
+def parse_scene(text: str, path: str | Path = "scene.toml", *, allow_outside: bool = False) -> Scene:
+    return _Builder(text, Path(path), allow_outside).build()
 
 
 class _Builder(ObjectChecker):

@@ -51,10 +51,19 @@ def _positive(v: Any) -> float:
     return as_float(v, lo=1e-9)
 
 
+# The largest picture: 8192 is WebGPU's portable texture limit (and within every GL driver's);
+# the pixel cap keeps the colour, depth and multisampled buffers of one frame near 1 GiB.
+MAX_PICTURE_SIDE = 8192
+MAX_PICTURE_PIXELS = 1 << 25
+
+
 def _size(v: Any) -> tuple[int, int]:
     if not isinstance(v, list) or len(v) != 2:
         raise BadValue(f"expected [width, height], got {describe(v)}")
-    return as_int(v[0], 1, 16384), as_int(v[1], 1, 16384)
+    w, h = as_int(v[0], 1, MAX_PICTURE_SIDE), as_int(v[1], 1, MAX_PICTURE_SIDE)
+    if w * h > MAX_PICTURE_PIXELS:
+        raise BadValue(f"{w}x{h} is {w * h} pixels; a picture has at most {MAX_PICTURE_PIXELS} (e.g. 8192x4096)")
+    return w, h
 
 
 def _msaa(v: Any) -> int:

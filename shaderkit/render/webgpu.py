@@ -23,7 +23,7 @@ import numpy as np
 from shaderkit.diagnostics import ShaderkitError
 from shaderkit.render.frame import Draw, PassPlan, PingPong, plan_frame
 from shaderkit.render.geometry import mesh_data, vertex_inputs
-from shaderkit.render.images import rgba8_levels
+from shaderkit.render.images import check_device_size, rgba8_levels
 from shaderkit.render.model import SCREEN, EffectUse, Scene, Target, TextureSource
 from shaderkit.render.procedural import procedural
 from shaderkit.runtime.uniforms import pack_block
@@ -260,8 +260,9 @@ class WgpuRenderer:
             import wgpu
 
             img = src.image if src.image is not None else procedural(src.name.split(":", 1)[1])
+            h, w = img.shape[:2]
+            check_device_size(src.name, w, h, int(self.device.limits["max-texture-dimension-2d"]), "WebGPU")
             levels = rgba8_levels(img)  # the GL renderer's bytes exactly
-            h, w = levels[0].shape[:2]
             tex = self.device.create_texture(size=(w, h, 1), format="rgba8unorm", mip_level_count=len(levels),
                                              usage=wgpu.TextureUsage.TEXTURE_BINDING | wgpu.TextureUsage.COPY_DST)
             for k, lvl in enumerate(levels):
