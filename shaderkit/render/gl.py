@@ -25,7 +25,7 @@ from shaderkit.diagnostics import ShaderkitError
 from shaderkit.ir import nodes as ir
 from shaderkit.render.frame import Draw, PassPlan, PingPong, plan_frame
 from shaderkit.render.geometry import mesh_data, vertex_inputs
-from shaderkit.render.images import check_device_size, rgba8_levels
+from shaderkit.render.images import check_device_size, rgba8_levels, rgba16_levels
 from shaderkit.render.model import SCREEN, EffectUse, Scene, Target, TextureSource
 from shaderkit.render.procedural import procedural
 from shaderkit.runtime.gl import GlUnavailable, driver_diagnostics
@@ -36,6 +36,7 @@ __all__ = ["GlRenderer"]
 _DTYPE = {"rgba8": "f1", "rgba16f": "f2", "rgba32f": "f4"}
 _GL_TEXTURE_WRAP_S, _GL_TEXTURE_WRAP_T, _GL_MIRRORED_REPEAT = 0x2802, 0x2803, 0x8370
 _GL_TEXTURE_2D, _GL_RGBA8, _GL_RGBA, _GL_UNSIGNED_BYTE = 0x0DE1, 0x8058, 0x1908, 0x1401
+_GL_RGBA16, _GL_UNSIGNED_SHORT = 0x805B, 0x1403
 _SAMPLER_PARAMETERI = ctypes.CFUNCTYPE(None, ctypes.c_uint, ctypes.c_uint, ctypes.c_int)
 _TEX_IMAGE_2D = ctypes.CFUNCTYPE(None, ctypes.c_uint, ctypes.c_int, ctypes.c_int, ctypes.c_int, ctypes.c_int,
                                  ctypes.c_int, ctypes.c_uint, ctypes.c_uint, ctypes.c_void_p)
@@ -200,15 +201,17 @@ class GlRenderer:
             img = src.image if src.image is not None else procedural(src.name.split(":", 1)[1])
             h, w = img.shape[:2]
             check_device_size(src.name, w, h, int(self.ctx.info["GL_MAX_TEXTURE_SIZE"]), "OpenGL")
-            levels = rgba8_levels(img)
-            tex = self.ctx.texture((w, h), 4, levels[0].tobytes(), dtype="f1")
+            wide = src.bits == 16  # a 16-bit file keeps its precision: RGBA16 unorm
+            levels = rgba16_levels(img) if wide else rgba8_levels(img)
+            tex = self.ctx.texture((w, h), 4, levels[0].tobytes(), dtype="nu2" if wide else "f1")
             tex.use(location=0)
+            internal, kind = (_GL_RGBA16, _GL_UNSIGNED_SHORT) if wide else (_GL_RGBA8, _GL_UNSIGNED_BYTE)
             for k, lvl in enumerate(levels[1:], start=1):
                 # glTexImage2D per level: moderngl can only allocate levels by generating them,
                 # and llvmpipe's generateMipmap costs ~60 ms a texture; the levels are ours anyway
                 lh, lw = lvl.shape[:2]
-                self._gl("glTexImage2D", _TEX_IMAGE_2D)(_GL_TEXTURE_2D, k, _GL_RGBA8, lw, lh, 0, _GL_RGBA,
-                                                      _GL_UNSIGNED_BYTE, lvl.ctypes.data)
+                self._gl("glTexImage2D", _TEX_IMAGE_2D)(_GL_TEXTURE_2D, k, internal, lw, lh, 0, _GL_RGBA,
+                                                      kind, lvl.ctypes.data)
             self.images[src.name] = tex
         return tex
 

@@ -17,7 +17,7 @@ import numpy as np
 from shaderkit.files import write_atomically
 
 __all__ = ["MAX_TEXTURE_PIXELS", "MAX_TEXTURE_SIDE", "ImageError", "check_device_size", "read_image",
-           "rgba8_levels", "to_rgb8", "write_gif", "write_png"]
+           "read_texture", "rgba8_levels", "rgba16_levels", "rgba16f_levels", "to_rgb8", "write_gif", "write_png"]
 
 # Checked from the file's header, before anything is decoded (a "decompression bomb" is a small
 # file that inflates to gigabytes). 16384 is the largest side any driver here samples; the
@@ -36,7 +36,13 @@ class ImageError(ValueError):
 
 
 def read_image(path: Path) -> np.ndarray:
-    """float32 `(H, W, C)` in [0, 1], C = 3 (RGB) or 4 (with alpha), row 0 = the picture's bottom row.
+    """The picture of `read_texture`, without its bit depth."""
+    return read_texture(path)[0]
+
+
+def read_texture(path: Path) -> tuple[np.ndarray, int]:
+    """(pixels, bits per channel of the file: 8 or 16). Pixels are float32 `(H, W, C)` in
+    [0, 1], C = 3 (RGB) or 4 (with alpha), row 0 = the picture's bottom row.
 
     8-bit and 16-bit PNGs keep their precision (16-bit values are v / 65535): grayscale (L,
     16-bit I;16, with alpha), palette (with transparency), RGB, RGBA; JPEG and the other
@@ -51,13 +57,14 @@ def read_image(path: Path) -> np.ndarray:
     if png is not None:
         _check_size(png[0], png[1])
         if png[2] == 16 and png[3] in (2, 4, 6):  # 16-bit RGB, gray + alpha, RGBA: Pillow keeps 8 bits
-            return np.ascontiguousarray(_read_png16(path, *png)[::-1])
+            return np.ascontiguousarray(_read_png16(path, *png)[::-1]), 16
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", Image.DecompressionBombWarning)  # our own limit is lower
             with Image.open(path) as im:
                 _check_size(*im.size)
                 a = _pixels(im)
+                bits = 16 if im.mode in _UINT16_MODES else 8
     except ImageError:
         raise
     except Image.DecompressionBombError:
@@ -66,7 +73,7 @@ def read_image(path: Path) -> np.ndarray:
         raise ImageError("not an image file Pillow can read (PNG, JPEG, ...)") from None
     except (OSError, ValueError, SyntaxError, EOFError, struct.error, zlib.error) as e:
         raise ImageError(f"the file is damaged or not a supported image ({type(e).__name__})") from None
-    return np.ascontiguousarray(a[::-1])
+    return np.ascontiguousarray(a[::-1]), bits
 
 
 def _check_size(w: int, h: int) -> None:
@@ -201,6 +208,25 @@ def rgba8_levels(img: np.ndarray) -> list[np.ndarray]:
     from shaderkit.runtime.textures import mip_chain
 
     return [np.ascontiguousarray((np.clip(lvl, 0.0, 1.0) * 255.0 + 0.5).astype(np.uint8))
+            for lvl in mip_chain(rgba(np.asarray(img, np.float32)))]
+
+
+def rgba16_levels(img: np.ndarray) -> list[np.ndarray]:
+    """The mip chain of a texture from a 16-bit file, as RGBA16 unorm (GL keeps its 16 bits)."""
+    from shaderkit.runtime.inputs import rgba
+    from shaderkit.runtime.textures import mip_chain
+
+    return [np.ascontiguousarray((np.clip(lvl, 0.0, 1.0) * 65535.0 + 0.5).astype(np.uint16))
+            for lvl in mip_chain(rgba(np.asarray(img, np.float32)))]
+
+
+def rgba16f_levels(img: np.ndarray) -> list[np.ndarray]:
+    """The same as half floats, for WebGPU, whose 16-bit unorm formats are an optional feature
+    (11 significant bits: 16 times finer than 8-bit, within 2^-12 of the GL texels)."""
+    from shaderkit.runtime.inputs import rgba
+    from shaderkit.runtime.textures import mip_chain
+
+    return [np.ascontiguousarray(np.clip(lvl, 0.0, 1.0).astype(np.float16))
             for lvl in mip_chain(rgba(np.asarray(img, np.float32)))]
 
 

@@ -67,6 +67,7 @@ class TextureSource:
     kind: str  # "image" (procedural or file) | "target"
     name: str  # "procedural:noise", a file path, or the target's name
     image: np.ndarray | None = field(default=None, compare=False, hash=False)
+    bits: int = 8  # of the file's channels: 16-bit files are uploaded at 16 bits
 
 
 @dataclass

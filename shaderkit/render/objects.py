@@ -273,7 +273,7 @@ class ObjectChecker(Reporter):
         return out
 
     def textures(self, t: dict, at: KeyPath, use: EffectUse, targets: dict[str, Target]) -> dict[str, TextureSource]:
-        from shaderkit.render.images import ImageError, read_image
+        from shaderkit.render.images import ImageError, read_texture
 
         known = [x.name for x in use.effect.program.textures]
         out: dict[str, TextureSource] = {}
@@ -308,11 +308,11 @@ class ObjectChecker(Reporter):
                     self.error("E805", (*at, k), f"no such image file `{raw}`", notes=[f"looked for {p}"])
                     continue
                 try:
-                    img = read_image(p)
+                    img, bits = read_texture(p)
                 except ImageError as e:  # the file's name and the problem, never its bytes
                     self.error("E805", (*at, k), f"cannot read image `{raw}`: {e}", notes=[f"looked for {p}"])
                     continue
-                out[k] = TextureSource("image", str(p), img)
+                out[k] = TextureSource("image", str(p), img, bits)
         for name in known:
             out.setdefault(name, TextureSource("image", "procedural:white"))
         return out

@@ -70,7 +70,8 @@ def _read_scene_text(p: Path) -> str:
     try:
         return data.decode("utf-8-sig")
     except UnicodeDecodeError as e:
-        raise fail(f"it is not UTF-8 text (invalid byte at offset {e.start}); scene files are UTF-8 (TOML)") from None
+        line = data[:e.start].count(b"\n") + 1
+        raise fail(f"it is not UTF-8 text (an invalid byte on line {line}); scene files are UTF-8 (TOML)") from None
 
 
 def parse_scene(text: str, path: str | Path = "scene.toml", *, allow_outside: bool = False) -> Scene:

@@ -23,7 +23,7 @@ import numpy as np
 from shaderkit.diagnostics import ShaderkitError
 from shaderkit.render.frame import Draw, PassPlan, PingPong, plan_frame
 from shaderkit.render.geometry import mesh_data, vertex_inputs
-from shaderkit.render.images import check_device_size, rgba8_levels
+from shaderkit.render.images import check_device_size, rgba8_levels, rgba16f_levels
 from shaderkit.render.model import SCREEN, EffectUse, Scene, Target, TextureSource
 from shaderkit.render.procedural import procedural
 from shaderkit.runtime.uniforms import pack_block
@@ -262,13 +262,16 @@ class WgpuRenderer:
             img = src.image if src.image is not None else procedural(src.name.split(":", 1)[1])
             h, w = img.shape[:2]
             check_device_size(src.name, w, h, int(self.device.limits["max-texture-dimension-2d"]), "WebGPU")
-            levels = rgba8_levels(img)  # the GL renderer's bytes exactly
-            tex = self.device.create_texture(size=(w, h, 1), format="rgba8unorm", mip_level_count=len(levels),
+            wide = src.bits == 16  # a 16-bit file keeps (most of) its precision: half floats
+            levels = rgba16f_levels(img) if wide else rgba8_levels(img)  # (8-bit: the GL renderer's bytes exactly)
+            texel = 8 if wide else 4
+            tex = self.device.create_texture(size=(w, h, 1), format="rgba16float" if wide else "rgba8unorm",
+                                             mip_level_count=len(levels),
                                              usage=wgpu.TextureUsage.TEXTURE_BINDING | wgpu.TextureUsage.COPY_DST)
             for k, lvl in enumerate(levels):
                 lh, lw = lvl.shape[:2]
                 self.device.queue.write_texture({"texture": tex, "mip_level": k, "origin": (0, 0, 0)}, lvl.tobytes(),
-                                                {"offset": 0, "bytes_per_row": lw * 4, "rows_per_image": lh},
+                                                {"offset": 0, "bytes_per_row": lw * texel, "rows_per_image": lh},
                                                 (lw, lh, 1))
             view = self.images[src.name] = tex.create_view()
         return view
