@@ -21,6 +21,7 @@ import pytest
 from fuzz.bounded import MEGABYTES, SECONDS, Result, bounded
 
 from shaderkit.api import load, load_source
+from shaderkit.diagnostics import ShaderkitError
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -410,3 +411,238 @@ def test_a_valid_effect_importing_a_sibling_opens_only_the_two_files_and_the_lib
     opened = {os.path.realpath(a) for e, a in r.events if e == "open"}
     assert opened == {os.path.realpath(main), os.path.realpath(tmp_path / "helpers.py"),
                       os.path.realpath(REPO / "library" / "noise.py")}, opened
+
+
+# ---------------------------------------------------------------------------------------------
+# Huge constant expressions: folding is bounded (issue 19.13)
+#
+# An integer power of constants is refused before it is computed when it can't fit 32 bits
+# (E041); constraints (`requires(...)`, `--where`) refuse integers past 64 bits and complex
+# results (E708). Each case ends within the time bound whatever the numbers.
+
+
+@pytest.mark.parametrize("expr", ["9 ** 9 ** 9", "2 ** 2 ** 40", "(-7) ** 99999999", "99999 ** 99999",
+                                  "2 ** 31", "(-3) ** 21", "(2 ** 16) ** (2 ** 16)", "-(9 ** 9 ** 9)"])
+def test_huge_integer_powers_are_E041_at_once(expr: str) -> None:
+    expect_error(bounded(compile_text, frag(f"x = {expr}\nreturn vec4(1.0)")), "E041", seconds=2)
+
+
+@pytest.mark.parametrize("expr", ["9.0 ** 9.0 ** 9.0", "3.0e38 * 10.0", "2.0 ** 999999.0"])
+def test_huge_float_constants_are_errors_at_once(expr: str) -> None:
+    r = bounded(compile_text, frag(f"x = {expr}\nreturn vec4(x)"))
+    assert r.kind == "error" and r.seconds < 2, str(r)
+
+
+@pytest.mark.parametrize("where", ["module constant", "option default", "uniform default", "parameter default"])
+def test_huge_powers_anywhere_constant_are_E041(where: str) -> None:
+    text = {
+        "module constant": "X = 9 ** 9 ** 9\n\n" + frag("return vec4(float(X))"),
+        "option default": "X = option(9 ** 9 ** 9)\n\n" + frag("return vec4(1.0)"),
+        "uniform default": "class U(Uniforms):\n    n: int = 9 ** 9 ** 9\n\n" + frag("return vec4(1.0)"),
+        "parameter default": "def h(n: int = 9 ** 9 ** 9) -> int:\n    return n\n\n" + frag("return vec4(1.0)"),
+    }[where]
+    expect_error(bounded(compile_text, text), "E041", seconds=2)
+
+
+def constraint_space(requires: str, where: str | None = None) -> int:
+    """The reachable variants of a two-option effect with these constraints."""
+    from shaderkit.compiler import load_modules
+    from shaderkit.variants.space import parse_expression, space_of
+
+    text = f"MODE = option(0, choices=[0, 1, 2])\nFLAG = option(False)\n{requires}\n\n" + frag("return vec4(1.0)")
+    space = space_of(load_modules(text, "c.py"))
+    if where is not None:
+        space = space.where(parse_expression(where, "<command line>"), where)
+    return len(list(space.enumerate()))
+
+
+CONSTRAINTS = ["MODE < 9 ** 9 ** 9", "MODE ** (9 ** 9) > 1", "(2 ** 62) * (2 ** 62) > MODE", "(-8) ** 0.5 > 1",
+               "2.0 ** 99999 > MODE", "MODE < (-2) ** 0.5", "10 ** 10 ** 10 // 3 > 1",
+               "MODE + 99999999999999999999999 * 99999999999999999999999 > 0"]
+
+
+@pytest.mark.parametrize("expr", CONSTRAINTS)
+def test_huge_constraints_are_E708_at_once(expr: str) -> None:
+    expect_error(bounded(constraint_space, f"requires({expr})"), "E708", seconds=2)
+    expect_error(bounded(constraint_space, "", expr), "E708", seconds=2)
+
+
+# ---------------------------------------------------------------------------------------------
+# Hostile scene, texture and mesh files (issue 19.4, 19.7, 19.8, 19.11, 19.18)
+#
+# Every case is an E805 at the scene key (or at the scene), within the time and memory
+# bounds, opens no file outside the scene's folder, and quotes nothing of a file that is not
+# the scene.
+
+SECRET = "TOPSECRET-CONTENT"
+SCENE_HEAD = '[render]\nsize = [16, 16]\n\n[[objects]]\n'
+
+
+@pytest.fixture(scope="module")
+def warm_scenes(tmp_path_factory: pytest.TempPathFactory) -> None:
+    """Load a scene with an OBJ and PNG texture once, so that the children's audit logs hold
+    the case's own file opens, not Pillow's plugin imports."""
+    from PIL import Image
+
+    from shaderkit.render.scene import load_scene
+
+    d = tmp_path_factory.mktemp("warm")
+    (d / "m.obj").write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")
+    Image.new("RGB", (2, 2)).save(d / "t.png")
+    Image.new("RGB", (2, 2)).save(d / "t.jpg")
+    (d / "s.toml").write_text(SCENE_HEAD + 'obj = "m.obj"\neffect = "library/standard.py"\n'
+                              'textures = { albedo_map = "t.png" }\n\n[[objects]]\nmesh = "cube"\n'
+                              'effect = "library/parallax.py"\n'
+                              'textures = { height_map = "t.jpg", color_map = "t.png" }\n')
+    load_scene(d / "s.toml")
+
+
+def load_scene_reporting(path: str) -> str:
+    """Load a scene; the rendered diagnostics (what the user reads), or "" when it loads."""
+    from shaderkit.render.scene import load_scene
+
+    try:
+        load_scene(path)
+    except ShaderkitError as e:
+        return e.render()
+    return ""
+
+
+def png_bytes(w: int, h: int, depth: int = 8, ctype: int = 0, idat: bytes | None = None) -> bytes:
+    import struct
+    import zlib
+
+    def chunk(kind: bytes, data: bytes) -> bytes:
+        return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data) & 0xFFFFFFFF)
+
+    if idat is None:
+        idat = zlib.compress((b"\0" + bytes(w * {0: 1, 2: 3, 4: 2, 6: 4}[ctype] * depth // 8)) * min(h, 64))
+    return (b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, depth, ctype, 0, 0, 0))
+            + chunk(b"IDAT", idat) + chunk(b"IEND", b""))
+
+
+def hostile_texture(kind: str, d: Path) -> str:
+    """Make the file `kind` in folder `d`; the texture path the scene names."""
+    if kind == "text file":
+        (d / "t.png").write_text(SECRET + "\n")
+    elif kind == "empty file":
+        (d / "t.png").write_bytes(b"")
+    elif kind == "bomb 20000x20000":
+        (d / "t.png").write_bytes(png_bytes(20000, 20000))
+    elif kind == "17000 wide":
+        (d / "t.png").write_bytes(png_bytes(17000, 1))
+    elif kind == "0x0":
+        (d / "t.png").write_bytes(png_bytes(0, 0))
+    elif kind == "truncated data":
+        (d / "t.png").write_bytes(png_bytes(64, 64)[:60])
+    elif kind == "16-bit damaged zlib":
+        (d / "t.png").write_bytes(png_bytes(8, 8, 16, 6, idat=b"\x78\x9c" + SECRET.encode()))
+    elif kind == "16-bit short data":
+        (d / "t.png").write_bytes(png_bytes(8, 8, 16, 2, idat=__import__("zlib").compress(b"\0" * 10)))
+    elif kind == "16-bit bad filter":
+        (d / "t.png").write_bytes(png_bytes(2, 1, 16, 6, idat=__import__("zlib").compress(b"\x09" + bytes(16))))
+    elif kind == "16-bit interlaced":
+        data = bytearray(png_bytes(2, 2, 16, 6))
+        data[28] = 1  # the interlace byte (the CRC is not checked before the refusal)
+        (d / "t.png").write_bytes(bytes(data))
+    elif kind == "fifo":
+        os.mkfifo(d / "t.png")  # opening it would block forever
+    elif kind == "directory":
+        (d / "t.png").mkdir()
+    elif kind == "absolute":
+        return "/etc/hostname"
+    elif kind == "escape":
+        return "../../../../../../etc/hostname"
+    elif kind == "symlink out":
+        (d / "t.png").symlink_to("/etc/hostname")
+    elif kind == "NUL in name":
+        return "t\\u0000.png"
+    return "t.png"
+
+
+TEXTURE_CASES = ["text file", "empty file", "bomb 20000x20000", "17000 wide", "0x0", "truncated data",
+                 "16-bit damaged zlib", "16-bit short data", "16-bit bad filter", "16-bit interlaced", "fifo",
+                 "directory", "absolute", "escape", "symlink out", "NUL in name"]
+
+
+def expect_refused(r: Result, d: Path) -> None:
+    assert r.kind == "ok" and r.seconds < SECONDS and r.peak_mb < MEGABYTES, str(r)
+    text = r.value
+    assert "error[E805]" in text and SECRET not in text and "Traceback" not in text, text
+    for event, arg in r.events:  # data files opened: only in the scene's folder
+        if event == "open" and not arg.endswith((".py", ".pyc")) and arg.startswith("/") \
+                and "/shaderkit" not in arg and "site-packages" not in arg and "/proc/" not in arg:
+            assert os.path.realpath(arg).startswith(os.path.realpath(d)), f"opened {arg}"
+
+
+@pytest.mark.parametrize("kind", TEXTURE_CASES)
+def test_hostile_texture_files_are_E805(tmp_path: Path, warm_scenes: None, kind: str) -> None:
+    d = tmp_path / "scene"
+    d.mkdir()
+    name = hostile_texture(kind, d)
+    (d / "s.toml").write_text(SCENE_HEAD + f'mesh = "cube"\neffect = "library/standard.py"\n'
+                              f'textures = {{ albedo_map = "{name}" }}\n')
+    expect_refused(bounded(load_scene_reporting, str(d / "s.toml"), audit=True), d)
+
+
+OBJ_CASES = {
+    "index 0": "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 0 1 2\n",
+    "2-component normal": "v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 1\nf 1//1 2//1 3//1\n",
+    "negative past the start": "v 0 0 0\nv 1 0 0\nv 0 1 0\nf -9 -2 -1\n",
+    "index past the end": "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 99999999999999999999\n",
+    "nan": "v 0 0 nan\nv 1 0 0\nv 0 1 0\nf 1 2 3\n",
+    "inf": "v 0 0 inf\nv 1 0 0\nv 0 1 0\nf 1 2 3\n",
+    "two corners": "v 0 0 0\nv 1 0 0\nf 1 2\n",
+    "no faces": "v 0 0 0\nv 1 0 0\nv 0 1 0\n",
+    "content in a number": f"v {SECRET} 0 0\n",
+    "content in an index": f"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 {SECRET}\n",
+    "binary": None,
+    "empty": "",
+}
+
+
+@pytest.mark.parametrize("kind", list(OBJ_CASES))
+def test_hostile_obj_files_are_E805(tmp_path: Path, warm_scenes: None, kind: str) -> None:
+    d = tmp_path / "scene"
+    d.mkdir()
+    text = OBJ_CASES[kind]
+    if text is None:
+        (d / "m.obj").write_bytes(b"v 0 0 0\n" + bytes(range(256)) + SECRET.encode())
+    else:
+        (d / "m.obj").write_text(text)
+    (d / "s.toml").write_text(SCENE_HEAD + 'obj = "m.obj"\neffect = "library/standard.py"\n')
+    expect_refused(bounded(load_scene_reporting, str(d / "s.toml"), audit=True), d)
+
+
+@pytest.mark.parametrize("kind", ["utf-16", "binary", "latin-1", "huge", "directory", "fifo"])
+def test_hostile_scene_files_are_E805(tmp_path: Path, warm_scenes: None, kind: str) -> None:
+    f = tmp_path / "s.toml"
+    text = SCENE_HEAD + 'mesh = "cube"\neffect = "library/standard.py"\n'
+    if kind == "utf-16":
+        f.write_bytes(text.encode("utf-16"))
+    elif kind == "binary":
+        f.write_bytes(bytes(range(256)) * 64)
+    elif kind == "latin-1":
+        f.write_bytes(text.encode() + b"name = \"\xe9\"\n")
+    elif kind == "huge":
+        f.write_bytes(b"# " + b"x" * (17 << 20) + b"\n")
+    elif kind == "directory":
+        f.mkdir()
+    else:
+        os.mkfifo(f)
+    r = bounded(load_scene_reporting, str(f))
+    assert r.kind == "ok" and r.seconds < SECONDS, str(r)
+    assert "error[E805]: cannot read scene" in r.value and "Traceback" not in r.value, r.value
+
+
+@pytest.mark.parametrize("effect", ["/etc/hostname", "../outside.py", "notes.txt"])
+def test_a_scene_never_compiles_a_file_that_is_not_its_effect(tmp_path: Path, warm_scenes: None,
+                                                              effect: str) -> None:
+    d = tmp_path / "scene"
+    d.mkdir()
+    (tmp_path / "outside.py").write_text(SECRET + "\n")
+    (d / "notes.txt").write_text(SECRET + "\n")
+    (d / "s.toml").write_text(SCENE_HEAD + f'mesh = "cube"\neffect = "{effect}"\n')
+    r = bounded(load_scene_reporting, str(d / "s.toml"), audit=True)
+    expect_refused(r, d)
+    assert not any(e == "open" and ("outside.py" in a or "notes.txt" in a or "hostname" in a) for e, a in r.events)

@@ -58,6 +58,8 @@ def _read_scene_text(p: Path) -> str:
         return ShaderkitError([Diagnostic("E805", f"cannot read scene `{p}`: {why}", Span(str(p), 0, 0, 0, 0))])
 
     try:
+        if p.exists() and not p.is_file():  # a folder, a FIFO (reading one would wait forever), a device
+            raise fail("not a regular file")
         if p.stat().st_size > MAX_SCENE_BYTES:
             raise fail(f"{p.stat().st_size} bytes is too large for a scene file (limit {MAX_SCENE_BYTES >> 20} MiB)")
         data = p.read_bytes()
