@@ -6,7 +6,7 @@
   quotes, indentation, control characters, NUL, a BOM, line separators, non-ASCII letters,
   lone surrogates), lines deleted, duplicated or re-indented, the file truncated;
 - token: Python tokens (the language's own lexemes) deleted, duplicated, swapped, or replaced
-  by another token of the file or by a hostile one (`lambda`, `:=`, `1e999`, a 5000-digit int);
+  by another token of the file or by a hostile one (`lambda`, `:=`, `1e999`, a 5000-digit int, `9 ** 9 ** 9`);
 - tree: the Python syntax tree edited and unparsed (so the result still parses as Python and
   the compiler's later stages see it): operators, names, constants, annotations, decorators,
   class bases, swizzles, indices changed; statements deleted, duplicated, moved, wrapped in
@@ -117,6 +117,8 @@ HOSTILE_TOKENS = (
     "break", "continue", "print", "np", "math", "self", "__import__", "open", "vec3", "mat4", "float", "int", "uint",
     "bool", "Texture2D", "Uniforms", "Varyings", "builtin", "option", "discard", "sample", "dpdx", "(", ")", "[", "]",
     ",", ":", "=", "+=", ".", ";", "\\",
+    # constant expressions whose exact value is enormous: folding must refuse them at once (E041)
+    "9 ** 9 ** 9", "(99999 ** 99999)", "(-7) ** 2 ** 40", "9.0 ** 9.0 ** 9.0",
 )
 
 _SKIP = {tokenize.ENCODING, tokenize.ENDMARKER}
