@@ -190,7 +190,7 @@ class _Compiler:
 
     def compile(self, e: ast.Expr) -> _Typed:
         method = getattr(self, f"_{type(e).__name__.lower()}", None)
-        if method is None:
+        if method is None or isinstance(e, ast.Unsupported):  # (`_unsupported` is no node compiler)
             raise self._unsupported(e)
         return method(e)
 
