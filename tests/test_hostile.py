@@ -467,6 +467,13 @@ def test_huge_constraints_are_E708_at_once(expr: str) -> None:
     expect_error(bounded(constraint_space, "", expr), "E708", seconds=2)
 
 
+@pytest.mark.parametrize("expr", ["MODE < " + "9" * 5000, "MODE < (1, 2)[0, 1]", "MODE < 1e999999"])
+def test_unsupported_literals_in_constraints_are_E702(expr: str) -> None:
+    r = bounded(constraint_space, f"requires({expr})")
+    assert r.kind == "error" and r.seconds < 2, str(r)
+    expect_error(bounded(constraint_space, "", expr), r.codes[0], seconds=2)
+
+
 # ---------------------------------------------------------------------------------------------
 # Hostile scene, texture and mesh files (issue 19.4, 19.7, 19.8, 19.11, 19.18)
 #

@@ -239,6 +239,8 @@ class _Compiler:
     def _number(self, e: ast.Number) -> _Typed:
         # option floats are float32: compare literals the same way (0.1 == option 0.1)
         v = _f32(e.value) if e.is_float else e.value
+        if e.is_float and not math.isfinite(v):  # `1e999`: refused in effects too
+            raise _err("E702", f"a float literal past float32's range is not supported in {self.what}", e.span)
         return self._lit(v, "num")
 
     def _const(self, e: ast.Const) -> _Typed:
