@@ -161,28 +161,32 @@ def _unfilter(ft: np.ndarray, f: np.ndarray) -> np.ndarray:
 
     Sub / Average / Paeth read the reconstructed pixel to the left, so a row is sequential in x;
     every filter reads only the left, upper and upper-left pixels, so all pixels on one
-    anti-diagonal (row + column = d) are independent: H + W - 1 vector steps, not H x W."""
+    anti-diagonal (row + column = d) are independent: H + W - 1 vector steps, not H x W.
+    Bytes stay uint8 (int16 only for the step at hand): an 8192² RGBA16 picture is 0.5 GiB."""
     h, w, bpp = f.shape
-    out = np.zeros((h + 1, w + 1, bpp), np.int32)  # a zero row above and a zero column on the left
-    fi = f.astype(np.int32)
+    out = np.zeros((h + 1, w + 1, bpp), np.uint8)  # a zero row above and a zero column on the left
     if int(ft.max(initial=0)) <= 2:  # None / Sub / Up only: row by row
         for r in range(h):
             t = int(ft[r])
-            row = fi[r] if t == 0 else np.cumsum(fi[r], axis=0) if t == 1 else fi[r] + out[r, 1:]
-            out[r + 1, 1:] = row & 255
-        return out[1:, 1:].astype(np.uint8)
-    fts = ft.astype(np.int32)
+            if t == 0:
+                out[r + 1, 1:] = f[r]
+            elif t == 1:
+                out[r + 1, 1:] = np.cumsum(f[r], axis=0, dtype=np.int64) & 255
+            else:
+                out[r + 1, 1:] = f[r] + out[r, 1:]  # (uint8 arithmetic wraps mod 256, as PNG's does)
+        return out[1:, 1:]
+    fts = ft.astype(np.int16)
     for d in range(h + w - 1):
         r = np.arange(max(0, d - w + 1), min(h, d + 1))
         x = d - r
-        a, b, c = out[r + 1, x], out[r, x + 1], out[r, x]
+        a, b, c = (out[r + 1, x].astype(np.int16), out[r, x + 1].astype(np.int16), out[r, x].astype(np.int16))
         t = fts[r][:, None]
         p = a + b - c
         pa, pb, pc = np.abs(p - a), np.abs(p - b), np.abs(p - c)
         paeth = np.where((pa <= pb) & (pa <= pc), a, np.where(pb <= pc, b, c))
         pred = np.select([t == 1, t == 2, t == 3, t == 4], [a, b, (a + b) >> 1, paeth], 0)
-        out[r + 1, x + 1] = (fi[r, x] + pred) & 255
-    return out[1:, 1:].astype(np.uint8)
+        out[r + 1, x + 1] = (f[r, x] + pred) & 255
+    return out[1:, 1:]
 
 
 def check_device_size(name: str, w: int, h: int, limit: int, backend: str) -> None:

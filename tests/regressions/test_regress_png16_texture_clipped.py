@@ -118,3 +118,24 @@ def test_scene_uploads_16_bit_at_16_bits(tmp_path: Path) -> None:
         assert r.frame(0.0).shape == (16, 16, 4)
     finally:
         r.release()
+
+
+def test_webgpu_uploads_16_bit_as_half_floats(tmp_path: Path) -> None:
+    from shaderkit.render.scene import load_scene
+
+    (tmp_path / "t.png").write_bytes(png16(np.full((2, 4, 4), 40000, np.uint16), 6))
+    (tmp_path / "s.toml").write_text('[render]\nsize = [16, 16]\n[[objects]]\nmesh = "cube"\n'
+                                     'effect = "library/standard.py"\ntextures = { albedo_map = "t.png" }\n')
+    s = load_scene(tmp_path / "s.toml")
+    try:
+        from shaderkit.render.webgpu import WgpuRenderer
+
+        r = WgpuRenderer(s, (16, 16))
+    except RuntimeError as e:  # no WebGPU adapter here
+        pytest.skip(str(e))
+    try:
+        view = r.images[s.objects[0].textures["albedo_map"].name]
+        assert view.texture.format == "rgba16float"
+        assert r.frame(0.0).shape == (16, 16, 4)
+    finally:
+        r.release()
