@@ -32,6 +32,8 @@ A sequence name may hold a printf pattern (`frame_%03d.png`); otherwise `_NNNN` 
 The scene format is in docs/render.md.
 """
 
+MAX_TIME = 1e9  # seconds: far past any animation, still finite (and distinct frames) in float32
+
 BACKENDS = {"gl": "gl", "opengl": "gl", "glsl": "gl", "wgsl": "wgsl", "webgpu": "wgsl", "wgpu": "wgsl"}
 
 
@@ -133,8 +135,10 @@ def cmd_render(args: argparse.Namespace) -> int:
         _usage(f"--backend expects gl or wgsl, got {args.backend!r}")
     if args.frames < 1:
         _usage(f"--frames expects a positive number, got {args.frames}")
-    if args.fps <= 0:
-        _usage(f"--fps expects a positive number, got {args.fps}")
+    if not 0.01 <= args.fps <= 1000:  # (NaN fails too) a GIF frame lasts at most 655 s
+        _usage(f"--fps expects a number from 0.01 to 1000, got {args.fps}")
+    if args.time is not None and not abs(args.time) <= MAX_TIME:  # float32 uniforms: finite, and a frame
+        _usage(f"--time expects a number from -{MAX_TIME:g} to {MAX_TIME:g}, got {args.time}")
     if args.msaa is not None and args.msaa not in (0, 1, 2, 4, 8):
         _usage(f"--msaa expects 0, 1, 2, 4 or 8, got {args.msaa}")
     try:
