@@ -425,6 +425,11 @@ class ExprContext:
         if op in ("&", "|", "^", "<<", ">>"):
             if ka not in (Kind.INT, Kind.UINT):
                 self.bail("E048", f"`{op}` needs int or uint operands, found `{ta}` and `{tb}`", op_span)
+            if op in ("<<", ">>"):
+                count = F.value_of(b)  # a constant count past the width: undefined in GLSL, an error in WGSL
+                if count is not None and any(not 0 <= int(c) < 32 for c in (count if isinstance(count, tuple)
+                                                                             else (count,))):
+                    self.bail("E048", f"the shift count of `{op}` must be 0 to 31, found {count}", b.span)
             a, b = self._splat(a, rt), self._splat(b, rt)
             return F.fold(ir.Binary(_BINOPS[op], a, b, rt, span))
         if op == "/":
