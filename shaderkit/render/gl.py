@@ -107,15 +107,19 @@ class GlRenderer:
         self.samplers: dict[tuple[str, str, bool], Any] = {}
         self.ubos: dict[tuple, Any] = {}
         self._procs: dict[str, Any] = {}
-        with self.ctx:
-            self.screen = _Surface(self.ctx, size, "rgba8", self.msaa, 1, False)
-            self.targets = {n: self._target(t) for n, t in scene.targets.items()}
-            self.pingpong = PingPong(list(scene.targets), scene.feedback)
-            for o in scene.objects:  # compile and upload everything up front: frame() only draws
-                self._vao(self._program(o.use), o.mesh)
-                for src in o.textures.values():
-                    if src.kind == "image":
-                        self._image(src)
+        try:
+            with self.ctx:
+                self.screen = _Surface(self.ctx, size, "rgba8", self.msaa, 1, False)
+                self.targets = {n: self._target(t) for n, t in scene.targets.items()}
+                self.pingpong = PingPong(list(scene.targets), scene.feedback)
+                for o in scene.objects:  # compile and upload everything up front: frame() only draws
+                    self._vao(self._program(o.use), o.mesh)
+                    for src in o.textures.values():
+                        if src.kind == "image":
+                            self._image(src)
+        except BaseException:  # (a texture past the device's limit, a driver error): no context left behind
+            self.release()
+            raise
 
     def _target(self, t: Target) -> _Surface:
         copies = 2 if t.name in self.scene.feedback else 1
