@@ -18,7 +18,7 @@ from typing import Any
 
 from shaderkit.diagnostics import Diagnostic, ShaderkitError, Span
 
-__all__ = ["cmd_render", "frame_paths", "parse_size", "register", "render_frames"]
+__all__ = ["cmd_render", "frame_paths", "frame_pattern", "parse_size", "register", "render_frames"]
 
 EPILOG = """\
 examples:
@@ -31,6 +31,8 @@ examples:
 A sequence name may hold a printf pattern (`frame_%03d.png`); otherwise `_NNNN` is added.
 The scene format is in docs/render.md.
 """
+
+MAX_TIME = 1e9  # seconds: far past any animation, still finite (and distinct frames) in float32
 
 BACKENDS = {"gl": "gl", "opengl": "gl", "glsl": "gl", "wgsl": "wgsl", "webgpu": "wgsl", "wgpu": "wgsl"}
 
@@ -49,6 +51,9 @@ def register(subparsers: Any, common: Any = None, name: str = "render") -> None:
                    help="gl (moderngl, glsl330; default) or wgsl (wgpu, WGSL)")
     p.add_argument("--msaa", type=int, default=None, metavar="N", help="samples per pixel (0 = off; default: scene)")
     p.add_argument("--quiet", "-q", action="store_true", help="print nothing on success")
+    p.add_argument("--allow-outside-paths", action="store_true",
+                   help="let the scene name files outside its own folder (absolute paths, `..`): only for "
+                        "scenes you trust")
     p.set_defaults(run=cmd_render)
 
 
@@ -59,17 +64,37 @@ def _usage(message: str) -> None:
 
 
 def parse_size(text: str) -> tuple[int, int]:
-    m = re.fullmatch(r"\s*(\d+)\s*[xX]\s*(\d+)\s*", text)
-    if not m or not (0 < int(m.group(1)) <= 16384 and 0 < int(m.group(2)) <= 16384):
+    from shaderkit.render.schema import MAX_PICTURE_PIXELS, MAX_PICTURE_SIDE
+
+    m = re.fullmatch(r"\s*(\d{1,9})\s*[xX]\s*(\d{1,9})\s*", text)
+    if not m or not (0 < int(m.group(1)) and 0 < int(m.group(2))):
         raise ValueError(f"--size expects WIDTHxHEIGHT, e.g. 1280x720; got {text!r}")
-    return int(m.group(1)), int(m.group(2))
+    w, h = int(m.group(1)), int(m.group(2))
+    if w > MAX_PICTURE_SIDE or h > MAX_PICTURE_SIDE or w * h > MAX_PICTURE_PIXELS:
+        raise ValueError(f"--size {w}x{h} is too large: at most {MAX_PICTURE_SIDE} on a side and "
+                         f"{MAX_PICTURE_PIXELS} pixels (e.g. 8192x4096)")
+    return w, h
+
+
+# `%d`, `%4d`, `%04d`: the frame number; `%%`: a percent sign
+_FRAME_FIELD = re.compile(r"%(0?\d{0,2})d")
+
+
+def frame_pattern(name: str) -> bool | None:
+    """True: `name` holds one frame-number field (`%04d`); False: no `%` at all; None: a `%`
+    that is neither (`100%.png`), which is ambiguous for a sequence."""
+    if "%" not in name:
+        return False
+    rest = name.replace("%%", "")
+    fields = _FRAME_FIELD.findall(rest)
+    return True if len(fields) == 1 and "%" not in _FRAME_FIELD.sub("", rest) else None
 
 
 def frame_paths(out: Path, n: int) -> list[Path]:
     """Where the frames of a PNG sequence go: a `%0Nd` pattern, or `_NNNN` before the suffix."""
     if n == 1:
         return [out]
-    if "%" in out.name:
+    if frame_pattern(out.name):
         return [out.with_name(out.name % i) for i in range(n)]
     return [out.with_name(f"{out.stem}_{i:04d}{out.suffix or '.png'}") for i in range(n)]
 
@@ -111,8 +136,10 @@ def cmd_render(args: argparse.Namespace) -> int:
         _usage(f"--backend expects gl or wgsl, got {args.backend!r}")
     if args.frames < 1:
         _usage(f"--frames expects a positive number, got {args.frames}")
-    if args.fps <= 0:
-        _usage(f"--fps expects a positive number, got {args.fps}")
+    if not 0.01 <= args.fps <= 1000:  # (NaN fails too) a GIF frame lasts at most 655 s
+        _usage(f"--fps expects a number from 0.01 to 1000, got {args.fps}")
+    if args.time is not None and not abs(args.time) <= MAX_TIME:  # float32 uniforms: finite, and a frame
+        _usage(f"--time expects a number from -{MAX_TIME:g} to {MAX_TIME:g}, got {args.time}")
     if args.msaa is not None and args.msaa not in (0, 1, 2, 4, 8):
         _usage(f"--msaa expects 0, 1, 2, 4 or 8, got {args.msaa}")
     try:
@@ -123,11 +150,15 @@ def cmd_render(args: argparse.Namespace) -> int:
     gif = out.suffix.lower() == ".gif"
     if not gif and out.suffix.lower() not in (".png", ""):
         _usage(f"-o expects a .png or .gif file, got {args.output!r}")
+    if not gif and args.frames > 1 and frame_pattern(out.name) is None:
+        _usage(f"-o {args.output!r}: a `%` in a sequence's name must be one frame-number field such as "
+               "`%04d` (write `%%` for a percent sign)")
     problem = output_folder_error(out.parent)  # before the scene is loaded and drawn
     if problem is not None:
         raise problem
     t0 = time.perf_counter()
-    scene = load_scene(args.scene)  # ShaderkitError: reported by the CLI, exit 1, nothing written
+    # a ShaderkitError is reported by the CLI: exit 1, nothing written
+    scene = load_scene(args.scene, allow_outside=args.allow_outside_paths)
     size = size or scene.settings.size
     start = scene.settings.time if args.time is None else args.time
     times = [start + i / args.fps for i in range(args.frames)]
