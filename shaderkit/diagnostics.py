@@ -6,13 +6,11 @@ message from glslang or naga can be printed at the user's line just like a type 
 
 from __future__ import annotations
 
-from dataclasses import field
+from dataclasses import dataclass, field
 from pathlib import Path
 
-from shaderkit.dataclass_cache import dataclass
 
-
-@dataclass(frozen=True)
+@dataclass(unsafe_hash=True)
 class Span:
     """A half-open region of one source file; lines and columns count from 1."""
 

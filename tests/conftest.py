@@ -9,10 +9,6 @@ import shutil
 import pytest
 
 REQUIRE_ALL = os.environ.get("SHADERKIT_REQUIRE_ALL") == "1"
-# Frozen IR, syntax-tree and type classes stay frozen under the tests (shaderkit/dataclass_cache.py
-# builds them without the check otherwise): an assignment to one of their fields fails here.
-# Set before shaderkit is imported; subprocesses the tests start inherit it.
-os.environ["SHADERKIT_CHECK_FROZEN"] = "1"
 
 
 def missing(reason: str) -> None:

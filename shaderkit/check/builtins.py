@@ -8,7 +8,8 @@ component-wise arguments share one type (WGSL requires it; GLSL accepts it).
 
 from __future__ import annotations
 
-from shaderkit.dataclass_cache import dataclass
+from dataclasses import dataclass
+
 from shaderkit.ir.types import (
     BOOL,
     FLOAT,
@@ -26,7 +27,7 @@ FI = frozenset({Kind.FLOAT, Kind.INT})
 FIU = frozenset({Kind.FLOAT, Kind.INT, Kind.UINT})
 
 
-@dataclass(frozen=True)
+@dataclass(unsafe_hash=True)
 class Builtin:
     name: str
     family: str  # see `resolve`

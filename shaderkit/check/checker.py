@@ -9,6 +9,7 @@ function body (`functions.py`), specialises helpers per texture argument, and as
 from __future__ import annotations
 
 import re
+from dataclasses import dataclass
 
 from shaderkit.check import fold as F
 from shaderkit.check.builtins import BUILTIN_CONSTANTS, BUILTINS
@@ -27,7 +28,6 @@ from shaderkit.check.symbols import (
     TextureSym,
     TypeSym,
 )
-from shaderkit.dataclass_cache import dataclass
 from shaderkit.diagnostics import DiagnosticSink, ShaderkitError, Span
 from shaderkit.frontend import ast
 from shaderkit.frontend.modules import ModuleInfo, ModuleSet

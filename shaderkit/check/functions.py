@@ -11,6 +11,7 @@ from __future__ import annotations
 import functools
 import math
 from collections.abc import Callable
+from dataclasses import dataclass, field
 from typing import Any, NamedTuple
 
 from shaderkit.check import fold as F
@@ -24,7 +25,6 @@ from shaderkit.check.symbols import (
     TextureSym,
     TypeSym,
 )
-from shaderkit.dataclass_cache import dataclass, field
 from shaderkit.diagnostics import Span
 from shaderkit.frontend import ast
 from shaderkit.frontend.modules import ModuleInfo

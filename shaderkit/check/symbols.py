@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from shaderkit.dataclass_cache import dataclass, field
+from dataclasses import dataclass, field
+
 from shaderkit.diagnostics import Span
 from shaderkit.frontend import ast
 from shaderkit.frontend.modules import ModuleInfo

@@ -6,7 +6,8 @@ Constructs that Python has and the language refuses (lambda, try, comprehensions
 
 from __future__ import annotations
 
-from shaderkit.dataclass_cache import dataclass, field
+from dataclasses import dataclass, field
+
 from shaderkit.diagnostics import Span
 
 # ---- expressions -------------------------------------------------------------------------------

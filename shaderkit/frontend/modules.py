@@ -10,9 +10,9 @@ after symlinks are resolved; a cycle of imports is an error. Nothing is ever exe
 from __future__ import annotations
 
 import os
+from dataclasses import dataclass, field
 from pathlib import Path
 
-from shaderkit.dataclass_cache import dataclass, field
 from shaderkit.diagnostics import DiagnosticSink, ShaderkitError, Span
 from shaderkit.frontend import ast
 from shaderkit.frontend.parser import parse_module

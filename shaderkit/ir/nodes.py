@@ -12,17 +12,24 @@ A backend needs nothing but this module and `types.py`.
 
 from __future__ import annotations
 
+from dataclasses import dataclass, field
 from enum import Enum
 
-from shaderkit.dataclass_cache import dataclass, field
 from shaderkit.diagnostics import NO_SPAN, Span
 from shaderkit.ir.types import StructType, Type
 
 # ---------------------------------------------------------------------------------------------
 # Expressions
+#
+# Expressions, types (`types.py`), spans and built-ins are values: equal and hashed by their
+# fields (`unsafe_hash=True`), and never assigned to once made, by convention. They are plain
+# (not frozen) dataclasses because a frozen class's `__init__` stores each field with
+# `object.__setattr__`, a call per field: 67.3M -> 77.0M instructions per compile of the bench
+# effect (+14%, bench/bench_compile.py --instructions). tests/test_value_classes.py holds the
+# semantics: the same in the tests and in use.
 
 
-@dataclass(frozen=True)
+@dataclass(unsafe_hash=True)
 class Literal:
     """A scalar constant: bool, int (also used for uint) or float; `type` says which."""
 
@@ -31,7 +38,7 @@ class Literal:
     span: Span = NO_SPAN
 
 
-@dataclass(frozen=True)
+@dataclass(unsafe_hash=True)
 class Local:
     """A local variable or a function parameter."""
 
@@ -40,7 +47,7 @@ class Local:
     span: Span = NO_SPAN
 
 
-@dataclass(frozen=True)
+@dataclass(unsafe_hash=True)
 class UniformRef:
     """The (single) instance of a uniform block; `p.time` is `FieldAccess(UniformRef, "time")`."""
 
@@ -49,7 +56,7 @@ class UniformRef:
     span: Span = NO_SPAN
 
 
-@dataclass(frozen=True)
+@dataclass(unsafe_hash=True)
 class TextureRef:
     """A module-level texture (with its sampler); only appears as a texture built-in's argument."""
 
@@ -58,7 +65,7 @@ class TextureRef:
     span: Span = NO_SPAN
 
 
-@dataclass(frozen=True)
+@dataclass(unsafe_hash=True)
 class StageInput:
     """The entry point's stage-input struct (Attributes / Varyings / compute builtins)."""
 
@@ -67,7 +74,7 @@ class StageInput:
     span: Span = NO_SPAN
 
 
-@dataclass(frozen=True)
+@dataclass(unsafe_hash=True)
 class FieldAccess:
     base: Expr
     field: str
@@ -75,7 +82,7 @@ class FieldAccess:
     span: Span = NO_SPAN
 
 
-@dataclass(frozen=True)
+@dataclass(unsafe_hash=True)
 class Swizzle:
     """`v.xzy`: components as indices 0..3; a single component yields a scalar."""
 
@@ -85,7 +92,7 @@ class Swizzle:
     span: Span = NO_SPAN
 
 
-@dataclass(frozen=True)
+@dataclass(unsafe_hash=True)
 class Index:
     """`v[i]` (a component) or `m[i]` (a column); `index` is any int/uint expression."""
 
@@ -101,7 +108,7 @@ class UnaryOp(Enum):
     BIT_NOT = "~"  # int / uint
 
 
-@dataclass(frozen=True)
+@dataclass(unsafe_hash=True)
 class Unary:
     op: UnaryOp
     operand: Expr
@@ -136,7 +143,7 @@ class BinaryOp(Enum):
 COMPARISONS = frozenset({BinaryOp.LT, BinaryOp.LE, BinaryOp.GT, BinaryOp.GE, BinaryOp.EQ, BinaryOp.NE})
 
 
-@dataclass(frozen=True)
+@dataclass(unsafe_hash=True)
 class Binary:
     """Both operands have the same shape, except scalar-with-vector/matrix for arithmetic,
     and the shapes `MATMUL` allows. The checker has made the component kinds equal."""
@@ -148,7 +155,7 @@ class Binary:
     span: Span = NO_SPAN
 
 
-@dataclass(frozen=True)
+@dataclass(unsafe_hash=True)
 class Select:
     """`a if cond else b`; `cond` is a scalar bool."""
 
@@ -159,7 +166,7 @@ class Select:
     span: Span = NO_SPAN
 
 
-@dataclass(frozen=True)
+@dataclass(unsafe_hash=True)
 class Call:
     """A call of a helper `Function` of the same `Program`, by its unique name."""
 
@@ -169,7 +176,7 @@ class Call:
     span: Span = NO_SPAN
 
 
-@dataclass(frozen=True)
+@dataclass(unsafe_hash=True)
 class BuiltinCall:
     """A built-in from `shaderkit.check.builtins` with its overload resolved.
 
@@ -184,7 +191,7 @@ class BuiltinCall:
     span: Span = NO_SPAN
 
 
-@dataclass(frozen=True)
+@dataclass(unsafe_hash=True)
 class Construct:
     """A vector, matrix or struct value.
 
@@ -200,7 +207,7 @@ class Construct:
     span: Span = NO_SPAN
 
 
-@dataclass(frozen=True)
+@dataclass(unsafe_hash=True)
 class Convert:
     """A component-kind conversion of a scalar or vector: `float(i)`, `ivec3(v)`, `bool(x)`.
 

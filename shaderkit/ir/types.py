@@ -1,14 +1,14 @@
 """The type system shared by the checker, the IR and every backend.
 
-Types are small frozen values compared by equality. Names (`float`, `vec3`, `mat4` ...) are the
+Types are small values compared and hashed by their fields, never changed once made (by
+convention, as the IR's expressions and `Span`: see `shaderkit/ir/nodes.py`). Names (`float`, `vec3`, `mat4` ...) are the
 language's own; each backend spells them through its table in `targets/`.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from enum import Enum
-
-from shaderkit.dataclass_cache import dataclass
 
 
 class Kind(Enum):
@@ -36,7 +36,7 @@ class Type:
         return False
 
 
-@dataclass(frozen=True)
+@dataclass(unsafe_hash=True)
 class Scalar(Type):
     kind: Kind
 
@@ -52,7 +52,7 @@ class Scalar(Type):
         return self.name
 
 
-@dataclass(frozen=True)
+@dataclass(unsafe_hash=True)
 class Vector(Type):
     kind: Kind
     size: int
@@ -73,7 +73,7 @@ class Vector(Type):
         return self.name
 
 
-@dataclass(frozen=True)
+@dataclass(unsafe_hash=True)
 class Matrix(Type):
     """A square float matrix, column-major: `size` columns of `vec<size>`."""
 
@@ -102,14 +102,14 @@ class StructKind(Enum):
     VARYINGS = "Varyings"
 
 
-@dataclass(frozen=True)
+@dataclass(unsafe_hash=True)
 class Field:
     name: str
     type: Type
     builtin: str | None = None  # "position", "global_invocation_id", ... for Varyings/Attributes
 
 
-@dataclass(frozen=True, eq=False)
+@dataclass(eq=False)
 class StructType(Type):
     """A named struct. Identity is the (unique, mangled) name."""
 
@@ -133,7 +133,7 @@ class StructType(Type):
         return self.name
 
 
-@dataclass(frozen=True)
+@dataclass(unsafe_hash=True)
 class TextureType(Type):
     name: str = "Texture2D"  # type: ignore[misc]
 
@@ -141,7 +141,7 @@ class TextureType(Type):
         return self.name
 
 
-@dataclass(frozen=True)
+@dataclass(unsafe_hash=True)
 class VoidType(Type):
     name: str = "None"  # type: ignore[misc]
 
