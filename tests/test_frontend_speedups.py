@@ -65,7 +65,7 @@ def test_non_ascii_text_lexes_as_lark_does(src: str) -> None:
 
 @pytest.mark.parametrize("pattern, chars", [
     ("abc", "a"), ("[a-c]x", "abc"), (r"\d+", "0123456789"), ("(?i:k)", "kK"), ("a?b", "ab"),
-    ("(?=x)y", "y"), ("(?:ab|cd)+", "ac"), ("(?>q)", "q"), ("[^\\W\\d]", None),
+    ("(?:ab|cd)+", "ac"), ("(?>q)", "q"), ("[^\\W\\d]", None),
 ])
 def test_first_characters(pattern: str, chars: str | None) -> None:
     got = lexer._first_chars(pattern)
@@ -75,7 +75,7 @@ def test_first_characters(pattern: str, chars: str | None) -> None:
         assert got == frozenset(chars)
 
 
-@pytest.mark.parametrize("pattern", ["a*", "(?:x|)", r"\b", "(?=a)", r"(a)?\1b"])
+@pytest.mark.parametrize("pattern", ["a*", "(?:x|)", r"\b", "(?=a)", "(?=x)y", r"(a)?\1b"])
 def test_a_pattern_that_may_match_nothing_or_is_not_understood_may_start_anywhere(pattern: str) -> None:
     assert lexer._first_chars(pattern) is None
 

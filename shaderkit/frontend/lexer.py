@@ -19,19 +19,12 @@ from lark.exceptions import UnexpectedCharacters
 from lark.indenter import DedentError
 from lark.lexer import TerminalDef as Terminal
 
-# `re`'s own parser (CPython 3.11+), for the first characters of each terminal (`_first_chars`)
-try:
-    from re import _compiler as _re_compiler
-    from re import _constants as _re_constants
-    from re import _parser as _re_parser
-except ImportError:  # each terminal may start with any character: no dispatch
-    _re_compiler = _re_constants = _re_parser = None
+from shaderkit.frontend.first_chars import ASCII as _ASCII
+from shaderkit.frontend.first_chars import first_chars as _first_chars
 
 # how each bracket changes the depth: one look-up per token for both kinds
 _BRACKETS = {"LPAR": 1, "LSQB": 1, "LBRACE": 1, "RPAR": -1, "RSQB": -1, "RBRACE": -1}
 _TAB_LEN = 8  # lark's PythonIndenter
-_ASCII = [chr(i) for i in range(128)]
-_ASCII_SET = frozenset(_ASCII)
 
 
 class TooDeep(Exception):
@@ -194,59 +187,3 @@ class Lexer:
 def _is_blanks(pattern: str) -> bool:
     rx = re.compile(pattern)
     return bool(rx.fullmatch(" \t\f")) and not (rx.match("\n") or rx.match("x"))
-
-
-def _first_chars(pattern: str) -> frozenset[str] | None:
-    """The ASCII characters a match of `pattern` can start with (a non-ASCII one may too). None
-    where it can match the empty string, or uses what the analysis doesn't read: any character."""
-    try:
-        parsed = _re_parser.parse(pattern)
-        chars, empty = _first(parsed.data, parsed.state.flags)
-    except Exception:  # noqa: BLE001 - `re`'s internals differ: no first-character dispatch
-        return None
-    return None if chars is None or empty else frozenset(chars)
-
-
-def _first(items: list, flags: int) -> tuple[set[str] | None, bool]:
-    """The first characters of a parsed sequence (None: any), and whether it can match empty."""
-    out: set[str] = set()
-    for op, av in items:
-        chars, empty = _first_op(op, av, flags)
-        if chars is None:
-            return None, True
-        out |= chars
-        if not empty:
-            return out, False
-    return out, True
-
-
-def _first_op(op, av, flags: int) -> tuple[set[str] | None, bool]:
-    c = _re_constants
-    if op is c.LITERAL and not flags & c.SRE_FLAG_IGNORECASE:
-        return {chr(av)} & _ASCII_SET, False
-    if op in (c.LITERAL, c.NOT_LITERAL, c.IN, c.ANY):  # one character: ask `re` which ones
-        single = _re_parser.SubPattern(_re_parser.State(), [(op, av)])
-        match = _re_compiler.compile(single, flags).match
-        return {ch for ch in _ASCII if match(ch)}, False
-    if op is c.SUBPATTERN:  # a group, with its own flags
-        _, add, remove, items = av
-        return _first(items, (flags | add) & ~remove)
-    if op is c.ATOMIC_GROUP:
-        return _first(av, flags)
-    if op is c.BRANCH:
-        out: set[str] = set()
-        any_empty = False
-        for items in av[1]:
-            chars, empty = _first(items, flags)
-            if chars is None:
-                return None, True
-            out |= chars
-            any_empty |= empty
-        return out, any_empty
-    if op in (c.MAX_REPEAT, c.MIN_REPEAT, c.POSSESSIVE_REPEAT):
-        low, _, items = av
-        chars, empty = _first(items, flags)
-        return chars, empty or low == 0
-    if op in (c.AT, c.ASSERT, c.ASSERT_NOT):  # anchors and lookarounds match no character
-        return set(), True
-    return None, True  # back references, conditionals ...

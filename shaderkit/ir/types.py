@@ -1,8 +1,8 @@
 """The type system shared by the checker, the IR and every backend.
 
 Types are small values compared and hashed by their fields, never changed once made (by
-convention, as the IR's expressions and `Span`: see `shaderkit/ir/nodes.py`). Names (`float`, `vec3`, `mat4` ...) are the
-language's own; each backend spells them through its table in `targets/`.
+convention, as the IR's expressions and `Span`: see `shaderkit/ir/nodes.py`). Names (`float`,
+`vec3`, `mat4` ...) are the language's own; each backend spells them through its table in `targets/`.
 """
 
 from __future__ import annotations
