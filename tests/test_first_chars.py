@@ -17,7 +17,7 @@ _SECOND = ["", *ASCII, "\u00e9", "0", "00", "0.5e+1", "aa", "\"'", "x\n", "\n"]
 
 
 def _terminals() -> list[tuple[str, str]]:
-    return [(t.name, t.pattern.to_regexp()) for t in parser._parser().lexer_conf.terminals]
+    return [(t.name, t.regexp) for t in parser._grammar().terminals]
 
 
 def test_every_terminal_has_a_table_or_is_tried_everywhere() -> None:

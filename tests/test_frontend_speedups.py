@@ -81,14 +81,15 @@ def test_a_pattern_that_may_match_nothing_or_is_not_understood_may_start_anywher
 
 
 def test_a_run_of_hand_up_reductions_ends_where_lark_steps_it_to() -> None:
-    """Each (terminal, state below) of every one-step run gives the state lark reaches by
-    reducing one rule at a time (its own table, its gotos)."""
+    """Each (terminal, state below) of every one-step run gives the state reached by reducing
+    one rule at a time (the grammar's own table, lark's analysis: its gotos)."""
     _, table = parser._fast()
-    lark_states = parser._parser().parser.parser.parser.parse_table.states
+    grammar = parser._grammar()
+    lark_states = grammar.states
     below_of: dict[int, set[int]] = {}
-    for below, actions in lark_states.items():
-        for _, target in actions.values():
-            if isinstance(target, int):
+    for below, actions in enumerate(lark_states):
+        for target in actions.values():
+            if target >= 0:
                 below_of.setdefault(target, set()).add(below)
 
     def hands_up(state: int, term: str) -> bool:
@@ -103,8 +104,8 @@ def test_a_run_of_hand_up_reductions_ends_where_lark_steps_it_to() -> None:
             for below in below_of.get(state, ()):
                 end = state
                 while hands_up(end, term):
-                    _, rule = lark_states[end][term]
-                    end = lark_states[below][rule.origin.name][1]
+                    rule = grammar.rules[-1 - lark_states[end][term]]
+                    end = lark_states[below][rule.origin]
                 assert act[1][below] == end
                 checked += 1
     assert checked > 1000

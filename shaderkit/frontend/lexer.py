@@ -17,10 +17,11 @@ from collections.abc import Callable, Iterable, Iterator
 from lark import Token
 from lark.exceptions import UnexpectedCharacters
 from lark.indenter import DedentError
-from lark.lexer import TerminalDef as Terminal
 
 from shaderkit.frontend.first_chars import ASCII as _ASCII
 from shaderkit.frontend.first_chars import first_chars as _first_chars
+from shaderkit.frontend.grammar_table import Terminal
+from shaderkit.frontend.lark_adapter import token
 
 # how each bracket changes the depth: one look-up per token for both kinds
 _BRACKETS = {"LPAR": 1, "LSQB": 1, "LBRACE": 1, "RPAR": -1, "RSQB": -1, "RBRACE": -1}
@@ -34,39 +35,34 @@ class TooDeep(Exception):
         self.tok = tok
 
 
-class Unsupported(Exception):
-    """The grammar uses a lexer feature this loop does not reproduce (global regex flags)."""
-
-
 class Lexer:
-    """Built from lark's lexer configuration (`Lark.lexer_conf`): the same terminals in the same
-    order as lark's basic lexer, and the same keyword rule (a string terminal that a regular
-    terminal matches whole, such as `if` for NAME, is found by looking the match up)."""
+    """Built from the grammar's terminals as lark reads them (`grammar_table.Terminal`): the
+    same terminals in the same order as lark's basic lexer, and the same keyword rule (a string
+    terminal that a regular terminal matches whole, such as `if` for NAME, is found by looking
+    the match up)."""
 
-    def __init__(self, conf, max_nesting: int):
-        if conf.g_regex_flags:  # a terminal's own flags are inline in its regexp
-            raise Unsupported("global regex flags")
-        terminals = sorted(conf.terminals, key=lambda t: (-t.priority, -t.pattern.max_width,
-                                                          -len(t.pattern.value), t.name))
+    def __init__(self, terminals_in: Iterable[Terminal], ignore: Iterable[str], max_nesting: int):
+        terminals = sorted(terminals_in, key=lambda t: (-t.priority, -t.max_width, -len(t.value), t.name))
+        by_name = {t.name: t for t in terminals}
         keywords: dict[str, dict[str, str]] = {}
         embedded = set()
         for r in terminals:
-            if r.pattern.type != "re":
+            if r.kind != "re":
                 continue
-            rx = re.compile(r.pattern.to_regexp())
+            rx = re.compile(r.regexp)
             for s in terminals:
-                if s.pattern.type == "str" and s.priority == r.priority:
-                    m = rx.match(s.pattern.value)
-                    if m is not None and m.group(0) == s.pattern.value:
-                        keywords.setdefault(r.name, {})[s.pattern.value] = s.name
-                        if s.pattern.flags <= r.pattern.flags:
+                if s.kind == "str" and s.priority == r.priority:
+                    m = rx.match(s.value)
+                    if m is not None and m.group(0) == s.value:
+                        keywords.setdefault(r.name, {})[s.value] = s.name
+                        if set(s.flags) <= set(r.flags):
                             embedded.add(s.name)
         scanned = [t for t in terminals if t.name not in embedded]
-        self._ignore = ignore = frozenset(conf.ignore)
+        self._ignore = ignore = frozenset(ignore)
         # Blanks between tokens are skipped with the token before them (one match, not two),
         # where the grammar ignores a run of blanks and no other terminal starts with one.
-        blank_name = next((t.name for t in scanned if t.name in ignore and _is_blanks(t.pattern.to_regexp())), None)
-        blank = f"(?:{conf.terminals_by_name[blank_name].pattern.to_regexp()})?" if blank_name else ""
+        blank_name = next((t.name for t in scanned if t.name in ignore and _is_blanks(t.regexp)), None)
+        blank = f"(?:{by_name[blank_name].regexp})?" if blank_name else ""
 
         # Each alternative is the terminal's pattern, then an empty group named after it (the last
         # group closed: `lastgroup` is the terminal, and where the group is the token ends), then
@@ -74,7 +70,7 @@ class Lexer:
         # every alternative to fail it; one that starts with a literal or a set is skipped on its
         # first character.
         def scanner(blank: str, kept: Iterable[Terminal] = scanned) -> re.Pattern:
-            return re.compile("|".join(f"(?:{t.pattern.to_regexp()})(?P<{t.name}>)"
+            return re.compile("|".join(f"(?:{t.regexp})(?P<{t.name}>)"
                                        + (blank if t.name not in ignore else "") for t in kept))
 
         rx = scanner(blank)
@@ -85,7 +81,7 @@ class Lexer:
         # `re` tries the alternatives in turn, and enters the ones it can't skip on their first
         # character (~40 of them, a group each): per ASCII first character, a scanner of only the
         # alternatives that can start with it, in the same order (so the same one wins).
-        firsts = [_first_chars(t.pattern.to_regexp()) for t in scanned]
+        firsts = [_first_chars(t.regexp) for t in scanned]
         by_alternatives: dict[tuple[int, ...], Callable] = {}
         self._by_first: dict[str, Callable] = {}
         for c in _ASCII:
@@ -110,7 +106,6 @@ class Lexer:
         (`UnexpectedCharacters`, `DedentError` or `TooDeep`), to raise where the parser gets to it."""
         by_first, full, keywords, ignore = self._by_first.get, self._match, self._keywords, self._ignore
         bound, brackets = self._max_nesting, _BRACKETS
-        new = str.__new__
         # (`before` is the offset before the line's first character: a column is `pos - before`)
         pos, line, before, end_of_text = 0, 1, -1, len(text)
         paren, levels = 0, [0]
@@ -126,23 +121,15 @@ class Lexer:
             value = text[pos:end]
             kw = keywords.get(name)
             typ = name if kw is None else kw.get(value, name)
-            t = new(Token, value)  # (made for an ignored one too: they are rare, blanks go with the token before)
-            # (one store a statement: a 4-tuple assignment builds and unpacks a tuple per token)
-            t.type = typ
-            t.value = value
-            t.start_pos = pos
-            t.end_pos = end
-            t.line = line
-            t.column = pos - before
+            start_line, column = line, pos - before
             if "\n" in value:
                 line += value.count("\n")
                 before = pos + value.rindex("\n")
-            t.end_line = line
-            t.end_column = end - before
-            pos = m.end()
-            if name in ignore:
+            if name in ignore:  # (blanks are rarely here: they go with the token before)
+                pos = m.end()
                 continue
-            tok = t
+            tok = token(typ, value, pos, start_line, column, line, end - before, end)
+            pos = m.end()
             # Python's indenter: newlines inside brackets vanish; a line's indent opens or closes blocks
             if typ == "_NEWLINE":
                 if paren > 0:

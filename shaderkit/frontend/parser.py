@@ -1,57 +1,37 @@
-"""Text -> typed AST with spans (lark, LALR, building the AST while it parses); syntax errors
+"""Text -> typed AST with spans (LALR, building the AST while it parses); syntax errors
 become diagnostics.
 
-The parser is lark's LALR parser for grammar/shaderkit.lark, its analysis cached on disk.
-Parsed modules are cached in memory by content, so recompiling an unchanged file is cheap.
+The grammar is grammar/shaderkit.lark. lark analyses it once (its LALR table, kept as data in
+the cache folder: `grammar_table`); our lexer and our loop over that table parse, calling the
+AST builder directly. Where lark's internals differ from the pinned versions (`lark_adapter`),
+lark's own public pipeline parses instead, to the same trees. Parsed modules are cached in
+memory by content, so recompiling an unchanged file is cheap.
 """
 
 from __future__ import annotations
 
 import ast as pyast
-import os
 import threading
 from collections.abc import Callable, Iterable, Iterator
 from functools import cache, partial
 from operator import itemgetter
 from pathlib import Path
 
-from lark import Lark, Token
+from lark import Lark, Token, Tree
 from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput, UnexpectedToken
-from lark.indenter import DedentError, PythonIndenter
-from lark.parse_tree_builder import ChildFilterLALR, ChildFilterLALR_NoPlaceholders, ExpandSingleChild
-from lark.parsers.lalr_analysis import Shift
-from lark.tree import Tree
+from lark.indenter import DedentError
 
 from shaderkit.diagnostics import Diagnostic, ShaderkitError, Span
-from shaderkit.frontend import ast
+from shaderkit.frontend import ast, grammar_table, lark_adapter
+from shaderkit.frontend.grammar_table import GrammarTable, Rule
 from shaderkit.frontend.lexer import Lexer, TooDeep
-from shaderkit.frontend.lexer import Unsupported as LexerUnsupported
 
 GRAMMAR_PATH = Path(__file__).resolve().parent.parent.parent / "grammar" / "shaderkit.lark"
-# The parser's construction:
-# lexer="basic": no terminal overlaps another, so one scanner serves every parser state;
-# propagate_positions=False: spans come from tokens in the builder (3x faster parsing).
-OPTIONS = dict(parser="lalr", lexer="basic", start="file_input", maybe_placeholders=True,
-               propagate_positions=False)
 
 # Bounds that keep hostile input (deep nesting, huge files) inside a clear error, not a crash.
 MAX_SOURCE_BYTES = 1 << 20
 MAX_NESTING = 100  # open brackets, or indentation levels
 MAX_CHAIN = 2000  # operands in one flat operator chain such as 1 + 1 + ... + 1
-
-
-class _Indenter(PythonIndenter):
-    """Python's indenter, the depth bound and the soft keywords, after lark's own lexer (where
-    our fused lexer can't be used, see `_fast`)."""
-
-    def process(self, stream: Iterator[Token]) -> Iterator[Token]:
-        return _soft_keywords(self._bounded(super().process(stream)))
-
-    def _bounded(self, tokens: Iterator[Token]) -> Iterator[Token]:
-        for tok in tokens:
-            if self.paren_level > MAX_NESTING or len(self.indent_level) > MAX_NESTING:
-                raise TooDeep(tok)
-            yield tok
 
 
 _LINE_STARTS = frozenset({"_NEWLINE", "_INDENT", "_DEDENT"})
@@ -104,46 +84,46 @@ def _is_keyword(line: list[Token]) -> bool:
     return False
 
 
-def _cache_path() -> str | bool:
-    import hashlib
-
-    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
-    digest = hashlib.sha256(GRAMMAR_PATH.read_bytes()).hexdigest()[:16]
-    path = os.path.join(base, "shaderkit", f"grammar-{digest}-v3.lark-cache")
-    try:
-        os.makedirs(os.path.dirname(path), exist_ok=True)
-        return path
-    except OSError:
-        return False
-
-
-# One parser, whose callbacks are one `_Builder`: `parse_module` sets the builder's path and
-# holds the lock while it parses (lark's LALR parser calls the builder during the parse).
+# One builder, whose `path` `parse_module` sets while it holds the lock (the parser calls the
+# builder during the parse).
 _LOCK = threading.Lock()
 
 
 @cache
-def _parser() -> Lark:
-    runtime = dict(postlex=_Indenter(), transformer=_Builder("<effect>"))
+def _grammar() -> GrammarTable | None:
+    """The grammar's table (from the cache folder, or lark's analysis); None where this lark's
+    internals differ."""
     try:
-        return Lark.open(str(GRAMMAR_PATH), cache=_cache_path(), **OPTIONS, **runtime)
-    except OSError:  # an unwritable cache must not stop a compile
-        return Lark.open(str(GRAMMAR_PATH), **OPTIONS, **runtime)
+        return grammar_table.load(GRAMMAR_PATH, lark_adapter.VERSION, lark_adapter.analyse)
+    except lark_adapter.LarkMismatch:
+        return None
 
 
-def _direct(callback: Callable) -> Callable:
-    """lark's callback for a rule as one call: the child filter's loop over the children it
-    keeps becomes an `itemgetter`, and a `_rule`'s Tree (lark's generated repetitions such as
-    `__suite_plus_15`, only ever spliced into the rule that uses them) its list of children.
-    The same children reach the same `_Builder` methods. KeyError where lark built something else."""
-    kind = type(callback)
-    if kind is ChildFilterLALR_NoPlaceholders:
-        picks, trailing = [(i, expand, 0) for i, expand in callback.to_include], 0
-    elif kind is ChildFilterLALR:
-        picks, trailing = list(callback.to_include), callback.append_none
-    else:
-        return _builder(callback)
-    build = _builder(callback.node_builder)
+@cache
+def _parser() -> Lark:
+    """lark's public pipeline over the grammar, calling the same builder: the fallback, and the
+    reference the tests hold our lexer and loop to."""
+    indenter = lark_adapter.BoundedIndenter(MAX_NESTING, TooDeep, _soft_keywords)
+    return lark_adapter.public_parser(GRAMMAR_PATH, _BUILDER, indenter)
+
+
+def _callback(rule: Rule, builder: object) -> Callable:
+    """What lark's tree builder does for `rule`, as one call: its child filter (`rule.picks`)
+    as an `itemgetter` or a loop, a lone child handed up (`rule.expand1`), then the builder's
+    method; a `_rule` (lark's generated repetitions such as `__suite_plus_15`, only ever spliced
+    into the rule that uses them) gives its list of children. The same children reach the same
+    `_Builder` methods."""
+    build = getattr(builder, rule.callback, None)
+    if build is None:  # (lark: a Tree; for a `_rule`, a Tree whose children are spliced)
+        build = _spliced if rule.callback.startswith("_") else partial(Tree, rule.callback)
+    if rule.expand1:
+        inner = build
+
+        def build(c: list) -> object:
+            return c[0] if len(c) == 1 else inner(c)
+    picks, trailing = rule.picks, rule.trailing
+    if picks is None:
+        return build
     if trailing or any(expand or nones for _, expand, nones in picks):
         if not trailing and len(picks) == 2 and picks[0] == (0, True, 0) and not any(picks[1][1:]):
             last = picks[1][0]
@@ -185,15 +165,6 @@ def _spliced(children: list) -> list:
     return children
 
 
-def _builder(f: Callable) -> Callable:
-    if isinstance(f, partial) and f.func is Tree and f.args and str(f.args[0]).startswith("_"):
-        return _spliced  # a `_rule`: its children, to splice into the rule that uses it
-    nested = getattr(f, "node_builder", None)
-    if isinstance(nested, partial) and nested.func is Tree and str(nested.args[0]).startswith("_"):
-        raise KeyError("a `_rule` built through a wrapper this loop doesn't know")
-    return f
-
-
 class _HandUps(dict):
     """A run of reductions that only hand their one child up (`?rule`s: ~40% of the parser's
     steps on effects) changes the state alone, each to where the state below goes on the rule;
@@ -220,29 +191,23 @@ class _Table:
     (its length, the name it reduces to, lark's callback for it: our `_Builder`'s method), or
     to a run of reductions that only hand a child up (1, the state it ends in per state below, None)."""
 
-    def __init__(self, lark: Lark):
-        inner = lark.parser.parser.parser  # lark's LALR `_Parser`: its table and its callbacks
-        table = inner.parse_table
-        self.start = table.start_states["file_input"]
-        self.end = table.end_states["file_input"]
-        # keyed by identity: lark's `Rule` hashes and compares in Python (deep `__eq__`)
-        reductions: dict[int, tuple] = {}
+    def __init__(self, grammar: GrammarTable, builder: object):
+        self.start, self.end = grammar.start, grammar.end
+        reductions: list[tuple] = []
+        for rule in grammar.rules:
+            if rule.size == 1 and rule.expand1 and rule.picks is None and rule.origin != "file_input":
+                callback = None  # a `?rule` with one child hands it up: no call, no end
+            else:
+                callback = _callback(rule, builder)
+            reductions.append((rule.size, rule.origin, callback))
         hand_ups: dict[tuple[str, str], tuple] = {}
-        self.states: list[dict[str, int | tuple]] = [{} for _ in range(max(table.states) + 1)]
-        for state, actions in table.states.items():
-            row = self.states[state]
-            for term, (action, arg) in actions.items():
-                if action is Shift:
-                    row[term] = arg
+        self.states: list[dict[str, int | tuple]] = [{} for _ in grammar.states]
+        for row, actions in zip(self.states, grammar.states, strict=True):
+            for term, act in actions.items():
+                if act >= 0:
+                    row[term] = act
                     continue
-                r = reductions.get(id(arg))
-                if r is None:
-                    size, callback = len(arg.expansion), inner.callbacks[arg]
-                    if size == 1 and type(callback) is ExpandSingleChild and arg.origin.name != "file_input":
-                        callback = None  # a `?rule` with one child hands it up: no call, no end
-                    else:
-                        callback = _direct(callback)
-                    r = reductions[id(arg)] = (size, arg.origin.name, callback)
+                r = reductions[-1 - act]
                 if r[2] is None:  # where the run ends depends on the terminal, not on the state
                     key = (term, r[1])
                     if key not in hand_ups:
@@ -295,14 +260,13 @@ class _Table:
 
 @cache
 def _fast() -> tuple[Lexer, _Table] | None:
-    """Our lexer and LALR loop over lark's grammar analysis: ~2.5x faster than `Lark.parse`
-    (lark makes four generator steps and a line-counter call per token, and its loop reads
-    attributes per reduction). None where this lark's internals differ: lark parses itself."""
-    lark = _parser()
-    try:
-        return Lexer(lark.lexer_conf, MAX_NESTING), _Table(lark)
-    except (AttributeError, KeyError, TypeError, LexerUnsupported):
+    """Our lexer and LALR loop over the grammar's table: ~2.5x faster than `Lark.parse` (lark
+    makes four generator steps and a line-counter call per token, and its loop reads attributes
+    per reduction). None where this lark's internals differ: lark parses itself."""
+    grammar = _grammar()
+    if grammar is None:
         return None
+    return Lexer(grammar.terminals, grammar.ignore, MAX_NESTING), _Table(grammar, _BUILDER)
 
 
 class _LexerError:
@@ -318,7 +282,7 @@ class _LexerError:
 def _parse(src: str):
     fast = _fast()
     if fast is None:
-        return _parser().parse(src)
+        return _parser().parse(src)  # lark's public pipeline, the same builder
     lexer, table = fast
     # All tokens first, then the parse: 1 ms faster for 150 lines than the parser pulling each
     # token from the lexer's generator (measured; two deep loops interleaved run slower)
@@ -758,6 +722,9 @@ for _rule in _PARTS_OF_UNSUPPORTED:
     setattr(_Builder, _rule, _part)
 
 
+_BUILDER = _Builder("<effect>")
+
+
 class _ChainTooLong(Exception):
     def __init__(self, span: Span):
         self.span = span
@@ -784,18 +751,24 @@ def _describe_expected(expected: set[str]) -> str:
             continue
         if e in hidden:
             continue
-        try:
-            pattern = _parser().get_terminal(e).pattern
-        except KeyError:
-            continue
-        if pattern.type == "str":
-            shown.add(f"`{pattern.value}`")
+        literal = _literals().get(e)
+        if literal is not None:
+            shown.add(f"`{literal}`")
     items = sorted(shown)
     if len(items) > 6:
         return ", ".join(items[:6]) + " or another token"
     if len(items) > 1:
         return ", ".join(items[:-1]) + " or " + items[-1]
     return items[0] if items else "something else"
+
+
+@cache
+def _literals() -> dict[str, str]:
+    """Each literal terminal's text (`:` for COLON), for the expected tokens of a syntax error."""
+    grammar = _grammar()
+    if grammar is not None:
+        return {t.name: t.value for t in grammar.terminals if t.kind == "str"}
+    return lark_adapter.literals(_parser())
 
 
 def _token_text(tok: Token) -> str:
@@ -858,9 +831,8 @@ def parse_module(text: str, path: str) -> ast.Module:
         raise ShaderkitError([Diagnostic("E001", "syntax error: NUL character in source", span)])
     src = text if text.endswith("\n") else text + "\n"
     try:
-        lark = _parser()
         with _LOCK:
-            lark.options.transformer.path = path
+            _BUILDER.path = path
             body = _parse(src)
     except UnexpectedInput as e:
         raise ShaderkitError([_syntax_diag(path, e, src)]) from None
