@@ -8,7 +8,6 @@ checked once per *specialisation*: the textures and uniform blocks bound to its 
 
 from __future__ import annotations
 
-import functools
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -771,11 +770,6 @@ class _Ref(NamedTuple):
     stmt: ast.Stmt
 
 
-# a _Ref from its (path, index, write, stmt) tuple without the NamedTuple's Python-level __new__
-# (two per statement)
-_new_ref: Callable[[tuple], _Ref] = functools.partial(tuple.__new__, _Ref)
-
-
 class _Scan:
     """Finds, for each local name, where Python's function scoping wants it declared."""
 
@@ -791,14 +785,13 @@ class _Scan:
     def _reads(self, e: ast.Expr | None, ref: _Ref) -> None:
         """Note `ref` for every name `e` reads, in source order (an explicit stack: this visits
         every name and operator of every function)."""
-        refs, children = self.refs, _AST_CHILDREN_LAST_FIRST
         stack = [e]
         while stack:
             x = stack.pop()
             if x.__class__ is ast.Name:
-                refs.setdefault(x.id, []).append(ref)  # type: ignore[union-attr]
+                self.refs.setdefault(x.id, []).append(ref)  # type: ignore[union-attr]
                 continue
-            kids = children.get(x.__class__)
+            kids = _AST_CHILDREN_LAST_FIRST.get(x.__class__)
             if kids is not None:  # (None, and leaves such as numbers, have none)
                 stack += kids(x)
 
@@ -814,15 +807,15 @@ class _Scan:
             self._reads(t, read)
 
     def stmt(self, s: ast.Stmt, path: tuple, i: int) -> None:
-        read = _new_ref((path, i, False, s))  # shared by every name the statement reads
+        read = _Ref(path, i, False, s)  # shared by every name the statement reads
         if isinstance(s, ast.Assign):
             self._reads(s.value, read)
-            write = _new_ref((path, i, True, s))
+            write = _Ref(path, i, True, s)
             for t in s.targets:
                 self._writes(t, write, read)
         elif isinstance(s, ast.AnnAssign):
             self._reads(s.value, read)
-            self._writes(s.target, _new_ref((path, i, True, s)), read)
+            self._writes(s.target, _Ref(path, i, True, s), read)
         elif isinstance(s, ast.AugAssign):
             self._reads(s.value, read)
             self._reads(s.target, read)

@@ -104,16 +104,16 @@ class Lexer:
     def lex(self, text: str) -> tuple[list[Token], Exception | None]:
         """The tokens of `text` through `$END`; or those before the first error, and the error
         (`UnexpectedCharacters`, `DedentError` or `TooDeep`), to raise where the parser gets to it."""
-        by_first, full, keywords, ignore = self._by_first.get, self._match, self._keywords, self._ignore
-        bound, brackets = self._max_nesting, _BRACKETS
+        by_first, full, keywords, ignore = self._by_first, self._match, self._keywords, self._ignore
+        bound = self._max_nesting
         # (`before` is the offset before the line's first character: a column is `pos - before`)
         pos, line, before, end_of_text = 0, 1, -1, len(text)
         paren, levels = 0, [0]
         too_deep = False  # paren > bound or len(levels) > bound: raised at the next token, as lark's chain did
         tok = None  # the last token scanned (not an ignored one)
-        out: list[Token] = []  # (`out.append(t)` runs inline; a bound `append` local is a call)
+        out: list[Token] = []
         while pos < end_of_text:
-            m = by_first(text[pos], full)(text, pos)
+            m = by_first.get(text[pos], full)(text, pos)
             if m is None:
                 return out, UnexpectedCharacters(text, pos, line, pos - before, allowed=self._allowed)
             name = m.lastgroup
@@ -157,7 +157,7 @@ class Lexer:
             if too_deep:
                 return out, TooDeep(tok)
             out.append(tok)
-            step = brackets.get(typ)
+            step = _BRACKETS.get(typ)
             if step is not None:  # (after a closing one too_deep stays False: it was, to get here)
                 paren += step
                 too_deep = paren > bound

@@ -589,8 +589,6 @@ class _Builder:
         """`a op b op c ...` with every operator from `|` to `*`: Python's precedence, left to
         right within a level. A run of one level longer than MAX_CHAIN operands is E005, as
         when each level was its own rule (it is reported where that rule would have been)."""
-        prec = _PRECEDENCE
-        path = self.path
         operands = [c[0]]
         runs = [(0, 1)]  # per operand: (level of the run it is the top of, operands in it)
         ops: list[Token] = []
@@ -601,16 +599,16 @@ class _Builder:
             right_run = runs.pop()
             left = operands.pop()
             level_l, count_l = runs.pop()
-            level = prec[op.value]
+            level = _PRECEDENCE[op.value]
             if right_run[1] > MAX_CHAIN:  # the right operand's run is complete
                 raise _ChainTooLong(right.span)
-            operands.append(ast.BinOp(op.value, left, right, left.span.to(right.span), _tok_span(path, op)))
+            operands.append(ast.BinOp(op.value, left, right, left.span.to(right.span), _tok_span(self.path, op)))
             runs.append((level, count_l + 1 if level_l == level else 2))
 
         for i in range(1, len(c), 2):
             op = c[i]
-            level = prec[op.value]  # (a token as the key would compare with `Token.__eq__`, in Python)
-            while ops and prec[ops[-1].value] >= level:
+            level = _PRECEDENCE[op.value]  # (a token as the key would compare with `Token.__eq__`, in Python)
+            while ops and _PRECEDENCE[ops[-1].value] >= level:
                 reduce()
             level_l, count_l = runs[-1]
             if level_l != level and count_l > MAX_CHAIN:  # the left operand's run is complete

@@ -17,12 +17,7 @@ class Kind(Enum):
     UINT = "uint"
     BOOL = "bool"
 
-    # The members are singletons compared by identity: hashed by identity too, in C (Enum's
-    # __hash__ is Python code hashing the name, paid by every dict and set of kinds or types).
-    __hash__ = object.__hash__
 
-
-_KIND_NAMES = {k: k.value for k in Kind}
 _VEC_PREFIX = {Kind.FLOAT: "vec", Kind.INT: "ivec", Kind.UINT: "uvec", Kind.BOOL: "bvec"}
 
 
@@ -42,7 +37,7 @@ class Scalar(Type):
 
     @property
     def name(self) -> str:  # type: ignore[override]
-        return _KIND_NAMES[self.kind]  # (not `kind.value`: two Python-level calls on 3.11)
+        return self.kind.value
 
     @property
     def is_numeric(self) -> bool:
