@@ -104,28 +104,26 @@ class Lexer:
     def lex(self, text: str) -> tuple[list[Token], Exception | None]:
         """The tokens of `text` through `$END`; or those before the first error, and the error
         (`UnexpectedCharacters`, `DedentError` or `TooDeep`), to raise where the parser gets to it."""
-        by_first, full, keywords, ignore = self._by_first, self._match, self._keywords, self._ignore
-        bound = self._max_nesting
         # (`before` is the offset before the line's first character: a column is `pos - before`)
         pos, line, before, end_of_text = 0, 1, -1, len(text)
         paren, levels = 0, [0]
-        too_deep = False  # paren > bound or len(levels) > bound: raised at the next token, as lark's chain did
+        too_deep = False  # past the depth bound: raised at the next token, as lark's chain did
         tok = None  # the last token scanned (not an ignored one)
         out: list[Token] = []
         while pos < end_of_text:
-            m = by_first.get(text[pos], full)(text, pos)
+            m = self._by_first.get(text[pos], self._match)(text, pos)
             if m is None:
                 return out, UnexpectedCharacters(text, pos, line, pos - before, allowed=self._allowed)
             name = m.lastgroup
             end = m.end(name)
             value = text[pos:end]
-            kw = keywords.get(name)
+            kw = self._keywords.get(name)
             typ = name if kw is None else kw.get(value, name)
             start_line, column = line, pos - before
             if "\n" in value:
                 line += value.count("\n")
                 before = pos + value.rindex("\n")
-            if name in ignore:  # (blanks are rarely here: they go with the token before)
+            if name in self._ignore:  # (blanks are rarely here: they go with the token before)
                 pos = m.end()
                 continue
             tok = token(typ, value, pos, start_line, column, line, end - before, end)
@@ -142,7 +140,7 @@ class Lexer:
                 if indent > levels[-1]:
                     levels.append(indent)
                     indent_tok = Token.new_borrow_pos("_INDENT", indent_str, tok)
-                    if len(levels) > bound:
+                    if len(levels) > self._max_nesting:
                         return out, TooDeep(indent_tok)
                     out.append(indent_tok)
                 else:
@@ -152,7 +150,7 @@ class Lexer:
                     if indent != levels[-1]:
                         expected = levels[-1]
                         return out, DedentError(f"Unexpected dedent to column {indent}. Expected dedent to {expected}")
-                too_deep = len(levels) > bound
+                too_deep = len(levels) > self._max_nesting
                 continue
             if too_deep:
                 return out, TooDeep(tok)
@@ -160,7 +158,7 @@ class Lexer:
             step = _BRACKETS.get(typ)
             if step is not None:  # (after a closing one too_deep stays False: it was, to get here)
                 paren += step
-                too_deep = paren > bound
+                too_deep = paren > self._max_nesting
         while len(levels) > 1:
             levels.pop()
             out.append(Token.new_borrow_pos("_DEDENT", "", tok) if tok else Token("_DEDENT", "", 0, 0, 0, 0, 0, 0))

@@ -218,7 +218,6 @@ class _Table:
     def parse(self, tokens: Iterable[Token]):
         """lark's LALR loop (`lalr_parser_state.feed_token`) over our table, with the same
         results; `tokens` ends with `$END`."""
-        states, end = self.states, self.end
         state = self.start
         below: list[int] = []  # the states under `state`: one per value on the stack
         values: list = []
@@ -226,7 +225,7 @@ class _Table:
             typ = tok.type
             while True:
                 try:
-                    act = states[state][typ]
+                    act = self.states[state][typ]
                 except KeyError:
                     raise self._unexpected(state, tok) from None
                 if type(act) is int:
@@ -247,8 +246,8 @@ class _Table:
                 else:
                     values.append(callback([]))
                     below.append(state)
-                state = states[below[-1]][origin]
-                if state == end:
+                state = self.states[below[-1]][origin]
+                if state == self.end:
                     return values[-1]
         raise AssertionError("the token stream ended without `$END`")
 
