@@ -11,6 +11,7 @@ memory by content, so recompiling an unchanged file is cheap.
 from __future__ import annotations
 
 import ast as pyast
+import re
 import threading
 from collections.abc import Callable, Iterable, Iterator
 from functools import cache, partial
@@ -265,7 +266,10 @@ def _fast() -> tuple[Lexer, _Table] | None:
     grammar = _grammar()
     if grammar is None:
         return None
-    return Lexer(grammar.terminals, grammar.ignore, MAX_NESTING), _Table(grammar, _BUILDER)
+    try:
+        return Lexer(grammar.terminals, grammar.ignore, MAX_NESTING), _Table(grammar, _BUILDER)
+    except (re.error, KeyError, IndexError, ValueError):  # a table that verified but doesn't build
+        return None
 
 
 class _LexerError:

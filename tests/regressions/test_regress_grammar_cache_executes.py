@@ -138,3 +138,25 @@ def test_an_unwritable_cache_folder_costs_only_the_analysis(tmp_path: Path) -> N
     blocked.write_text("not a folder")
     builds: list = []
     assert _load(blocked / "shaderkit", builds) == parser._grammar() and len(builds) == 1
+
+
+def test_a_table_that_verifies_but_does_not_build_falls_back_to_lark(monkeypatch) -> None:
+    """An edited table can pass every check and still not build (a terminal's regexp naming a
+    group after another terminal): the parser then takes lark's public pipeline, no crash."""
+    import dataclasses
+
+    real = parser._grammar()
+    first, *rest = real.terminals
+    clash = dataclasses.replace(first, regexp=f"(?P<{rest[0].name}>x)")
+    monkeypatch.setattr(parser, "_grammar", lambda: dataclasses.replace(real, terminals=(clash, *rest)))
+    parser._fast.cache_clear()
+    parser._MODULE_CACHE.clear()
+    try:
+        assert parser._fast() is None
+        module = parser.parse_module("x = 1\n", "effect.py")
+        assert len(module.body) == 1
+    finally:
+        monkeypatch.undo()
+        parser._fast.cache_clear()
+        parser._MODULE_CACHE.clear()
+    assert parser._fast() is not None
