@@ -187,9 +187,9 @@ class _HandUps(dict):
 
 
 class _Table:
-    """lark's LALR table for the grammar, in the form one loop reads fastest: per state (a list
-    index), a terminal or rule name maps to the state to shift to (an int) or to a reduction
-    (its length, the name it reduces to, lark's callback for it: our `_Builder`'s method), or
+    """The grammar's LALR table (`GrammarTable`, lark's analysis), in the form one loop reads
+    fastest: per state (a list index), a terminal or rule name maps to the state to shift to (an
+    int) or to a reduction (its length, the name it reduces to, its `_callback`), or
     to a run of reductions that only hand a child up (1, the state it ends in per state below, None)."""
 
     def __init__(self, grammar: GrammarTable, builder: object):
