@@ -13,7 +13,6 @@ from __future__ import annotations
 import hashlib
 import json
 import os
-import re
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -110,7 +109,9 @@ def encode(table: GrammarTable, lark_version: str, grammar_digest: str) -> bytes
 
 
 def decode(data: bytes, lark_version: str, grammar_digest: str) -> GrammarTable:
-    """The table in `data`, or BadTable: every field is checked for its type and range."""
+    """The table in `data`, or BadTable: every field is checked for its type and range. (A
+    regexp is compiled where the lexer is built, which falls back to lark's pipeline on an error:
+    compiling each here too cost 7 ms of every start.)"""
     head, sep, payload = data.partition(b"\n")
     expected = f"{_MAGIC} {FORMAT} {lark_version} {grammar_digest} ".encode("ascii")
     if not sep or not head.startswith(expected):
@@ -120,7 +121,7 @@ def decode(data: bytes, lark_version: str, grammar_digest: str) -> GrammarTable:
     try:
         raw = json.loads(payload)
         return _checked(raw)
-    except (ValueError, TypeError, KeyError, IndexError, re.error, RecursionError) as e:
+    except (ValueError, TypeError, KeyError, IndexError, RecursionError) as e:
         raise BadTable(f"shape: {e}") from None
 
 
@@ -141,7 +142,6 @@ def _checked(raw: dict) -> GrammarTable:
             _is(s, str)
         if not name.isidentifier():  # (the lexer names a regex group after it)
             raise ValueError(f"terminal name {name!r}")
-        re.compile(regexp)
         terminals.append(Terminal(name, kind, value, regexp, _is(priority, int), _is(width, int), tuple(flags)))
     names = {t.name for t in terminals}
     ignore = tuple(_is(n, str) for n in _is(raw["ignore"], list))
@@ -167,11 +167,13 @@ def _checked(raw: dict) -> GrammarTable:
             kept = tuple(kept)
         rules.append(Rule(origin, size, callback, expand1, kept, trailing))
     states = tuple(_is(row, dict) for row in _is(raw["states"], list))
-    for row in states:
-        for symbol, act in row.items():
-            _is(act, int)
-            if not -len(rules) <= act < len(states):
-                raise ValueError(f"an action out of range at {symbol!r}")
+    for row in states:  # (whole rows at a time, in C: ~13,000 entries are read at every start)
+        if not row:
+            continue
+        if set(map(type, row)) != {str} or set(map(type, row.values())) != {int}:
+            raise TypeError("a state's row holds something other than names and numbers")
+        if min(row.values()) < -len(rules) or max(row.values()) >= len(states):
+            raise ValueError("an action out of range")
     start, end = _is(raw["start"], int), _is(raw["end"], int)
     if not (0 <= start < len(states) and 0 <= end < len(states)):
         raise ValueError("start or end out of range")
