@@ -17,22 +17,16 @@ from collections.abc import Callable, Iterable, Iterator
 from lark import Token
 from lark.exceptions import UnexpectedCharacters
 from lark.indenter import DedentError
-from lark.lexer import TerminalDef as Terminal
 
-# `re`'s own parser (CPython 3.11+), for the first characters of each terminal (`_first_chars`)
-try:
-    from re import _compiler as _re_compiler
-    from re import _constants as _re_constants
-    from re import _parser as _re_parser
-except ImportError:  # each terminal may start with any character: no dispatch
-    _re_compiler = _re_constants = _re_parser = None
+from shaderkit.frontend.first_chars import ASCII as _ASCII
+from shaderkit.frontend.first_chars import first_chars as _first_chars
+from shaderkit.frontend.grammar_table import Terminal
+from shaderkit.frontend.lark_adapter import token
 
 # how each bracket changes the depth: one look-up per token for both kinds
 _BRACKETS = {"LPAR": 1, "LSQB": 1, "LBRACE": 1, "RPAR": -1, "RSQB": -1, "RBRACE": -1}
 _TAB_LEN = 8  # Python's tokenizer (a tab moves to the next multiple of 8)
 _BOM = "\ufeff"
-_ASCII = [chr(i) for i in range(128)]
-_ASCII_SET = frozenset(_ASCII)
 
 
 class TooDeep(Exception):
@@ -50,39 +44,34 @@ class InconsistentTabs(Exception):
         self.tok = tok
 
 
-class Unsupported(Exception):
-    """The grammar uses a lexer feature this loop does not reproduce (global regex flags)."""
-
-
 class Lexer:
-    """Built from lark's lexer configuration (`Lark.lexer_conf`): the same terminals in the same
-    order as lark's basic lexer, and the same keyword rule (a string terminal that a regular
-    terminal matches whole, such as `if` for NAME, is found by looking the match up)."""
+    """Built from the grammar's terminals as lark reads them (`grammar_table.Terminal`): the
+    same terminals in the same order as lark's basic lexer, and the same keyword rule (a string
+    terminal that a regular terminal matches whole, such as `if` for NAME, is found by looking
+    the match up)."""
 
-    def __init__(self, conf, max_nesting: int):
-        if conf.g_regex_flags:  # a terminal's own flags are inline in its regexp
-            raise Unsupported("global regex flags")
-        terminals = sorted(conf.terminals, key=lambda t: (-t.priority, -t.pattern.max_width,
-                                                          -len(t.pattern.value), t.name))
+    def __init__(self, terminals_in: Iterable[Terminal], ignore: Iterable[str], max_nesting: int):
+        terminals = sorted(terminals_in, key=lambda t: (-t.priority, -t.max_width, -len(t.value), t.name))
+        by_name = {t.name: t for t in terminals}
         keywords: dict[str, dict[str, str]] = {}
         embedded = set()
         for r in terminals:
-            if r.pattern.type != "re":
+            if r.kind != "re":
                 continue
-            rx = re.compile(r.pattern.to_regexp())
+            rx = re.compile(r.regexp)
             for s in terminals:
-                if s.pattern.type == "str" and s.priority == r.priority:
-                    m = rx.match(s.pattern.value)
-                    if m is not None and m.group(0) == s.pattern.value:
-                        keywords.setdefault(r.name, {})[s.pattern.value] = s.name
-                        if s.pattern.flags <= r.pattern.flags:
+                if s.kind == "str" and s.priority == r.priority:
+                    m = rx.match(s.value)
+                    if m is not None and m.group(0) == s.value:
+                        keywords.setdefault(r.name, {})[s.value] = s.name
+                        if set(s.flags) <= set(r.flags):
                             embedded.add(s.name)
         scanned = [t for t in terminals if t.name not in embedded]
-        self._ignore = ignore = frozenset(conf.ignore)
+        self._ignore = ignore = frozenset(ignore)
         # Blanks between tokens are skipped with the token before them (one match, not two),
         # where the grammar ignores a run of blanks and no other terminal starts with one.
-        blank_name = next((t.name for t in scanned if t.name in ignore and _is_blanks(t.pattern.to_regexp())), None)
-        blank = f"(?:{conf.terminals_by_name[blank_name].pattern.to_regexp()})?" if blank_name else ""
+        blank_name = next((t.name for t in scanned if t.name in ignore and _is_blanks(t.regexp)), None)
+        blank = f"(?:{by_name[blank_name].regexp})?" if blank_name else ""
 
         # Each alternative is the terminal's pattern, then an empty group named after it (the last
         # group closed: `lastgroup` is the terminal, and where the group is the token ends), then
@@ -90,7 +79,7 @@ class Lexer:
         # every alternative to fail it; one that starts with a literal or a set is skipped on its
         # first character.
         def scanner(blank: str, kept: Iterable[Terminal] = scanned) -> re.Pattern:
-            return re.compile("|".join(f"(?:{t.pattern.to_regexp()})(?P<{t.name}>)"
+            return re.compile("|".join(f"(?:{t.regexp})(?P<{t.name}>)"
                                        + (blank if t.name not in ignore else "") for t in kept))
 
         rx = scanner(blank)
@@ -101,7 +90,7 @@ class Lexer:
         # `re` tries the alternatives in turn, and enters the ones it can't skip on their first
         # character (~40 of them, a group each): per ASCII first character, a scanner of only the
         # alternatives that can start with it, in the same order (so the same one wins).
-        firsts = [_first_chars(t.pattern.to_regexp()) for t in scanned]
+        firsts = [_first_chars(t.regexp) for t in scanned]
         by_alternatives: dict[tuple[int, ...], Callable] = {}
         self._by_first: dict[str, Callable] = {}
         for c in _ASCII:
@@ -124,9 +113,6 @@ class Lexer:
     def lex(self, text: str) -> tuple[list[Token], Exception | None]:
         """The tokens of `text` through `$END`; or those before the first error, and the error
         (`UnexpectedCharacters`, `DedentError` or `TooDeep`), to raise where the parser gets to it."""
-        by_first, full, keywords, ignore = self._by_first.get, self._match, self._keywords, self._ignore
-        bound, brackets = self._max_nesting, _BRACKETS
-        new = str.__new__
         # (`before` is the offset before the line's first character: a column is `pos - before`)
         pos, line, before, end_of_text = 0, 1, -1, len(text)
         if text.startswith(_BOM):  # (as Python: a UTF-8 BOM starts the file; columns count after it)
@@ -134,33 +120,25 @@ class Lexer:
         paren, levels, alt_levels = 0, [0], [0]  # (alt: the same indents with tab = 1; `_tab_error`)
         too_deep = False  # paren > bound or len(levels) > bound: raised at the next token, as lark's chain did
         tok = None  # the last token scanned (not an ignored one)
-        out: list[Token] = []  # (`out.append(t)` runs inline; a bound `append` local is a call)
+        out: list[Token] = []
         while pos < end_of_text:
-            m = by_first(text[pos], full)(text, pos)
+            m = self._by_first.get(text[pos], self._match)(text, pos)
             if m is None:
                 return out, UnexpectedCharacters(text, pos, line, pos - before, allowed=self._allowed)
             name = m.lastgroup
             end = m.end(name)
             value = text[pos:end]
-            kw = keywords.get(name)
+            kw = self._keywords.get(name)
             typ = name if kw is None else kw.get(value, name)
-            t = new(Token, value)  # (made for an ignored one too: they are rare, blanks go with the token before)
-            # (one store a statement: a 4-tuple assignment builds and unpacks a tuple per token)
-            t.type = typ
-            t.value = value
-            t.start_pos = pos
-            t.end_pos = end
-            t.line = line
-            t.column = pos - before
+            start_line, column = line, pos - before
             if "\n" in value:
                 line += value.count("\n")
                 before = pos + value.rindex("\n")
-            t.end_line = line
-            t.end_column = end - before
-            pos = m.end()
-            if name in ignore:
+            if name in self._ignore:  # (blanks are rarely here: they go with the token before)
+                pos = m.end()
                 continue
-            tok = t
+            tok = token(typ, value, pos, start_line, column, line, end - before, end)
+            pos = m.end()
             # Python's indenter: newlines inside brackets vanish; a line's indent opens or closes blocks
             if typ == "_NEWLINE":
                 if paren > 0:
@@ -176,7 +154,7 @@ class Lexer:
                     levels.append(indent)
                     alt_levels.append(alt)
                     indent_tok = Token.new_borrow_pos("_INDENT", indent_str, tok)
-                    if len(levels) > bound:
+                    if len(levels) > self._max_nesting:
                         return out, TooDeep(indent_tok)
                     out.append(indent_tok)
                 else:
@@ -187,15 +165,15 @@ class Lexer:
                     if indent != levels[-1]:
                         expected = levels[-1]
                         return out, DedentError(f"Unexpected dedent to column {indent}. Expected dedent to {expected}")
-                too_deep = len(levels) > bound
+                too_deep = len(levels) > self._max_nesting
                 continue
             if too_deep:
                 return out, TooDeep(tok)
             out.append(tok)
-            step = brackets.get(typ)
+            step = _BRACKETS.get(typ)
             if step is not None:  # (after a closing one too_deep stays False: it was, to get here)
                 paren += step
-                too_deep = paren > bound
+                too_deep = paren > self._max_nesting
         while len(levels) > 1:
             levels.pop()
             out.append(Token.new_borrow_pos("_DEDENT", "", tok) if tok else Token("_DEDENT", "", 0, 0, 0, 0, 0, 0))
@@ -238,59 +216,3 @@ def _tab_error(col: int, alt: int, levels: list[int], alt_levels: list[int]) -> 
 def _is_blanks(pattern: str) -> bool:
     rx = re.compile(pattern)
     return bool(rx.fullmatch(" \t\f")) and not (rx.match("\n") or rx.match("x"))
-
-
-def _first_chars(pattern: str) -> frozenset[str] | None:
-    """The ASCII characters a match of `pattern` can start with (a non-ASCII one may too). None
-    where it can match the empty string, or uses what the analysis doesn't read: any character."""
-    try:
-        parsed = _re_parser.parse(pattern)
-        chars, empty = _first(parsed.data, parsed.state.flags)
-    except Exception:  # noqa: BLE001 - `re`'s internals differ: no first-character dispatch
-        return None
-    return None if chars is None or empty else frozenset(chars)
-
-
-def _first(items: list, flags: int) -> tuple[set[str] | None, bool]:
-    """The first characters of a parsed sequence (None: any), and whether it can match empty."""
-    out: set[str] = set()
-    for op, av in items:
-        chars, empty = _first_op(op, av, flags)
-        if chars is None:
-            return None, True
-        out |= chars
-        if not empty:
-            return out, False
-    return out, True
-
-
-def _first_op(op, av, flags: int) -> tuple[set[str] | None, bool]:
-    c = _re_constants
-    if op is c.LITERAL and not flags & c.SRE_FLAG_IGNORECASE:
-        return {chr(av)} & _ASCII_SET, False
-    if op in (c.LITERAL, c.NOT_LITERAL, c.IN, c.ANY):  # one character: ask `re` which ones
-        single = _re_parser.SubPattern(_re_parser.State(), [(op, av)])
-        match = _re_compiler.compile(single, flags).match
-        return {ch for ch in _ASCII if match(ch)}, False
-    if op is c.SUBPATTERN:  # a group, with its own flags
-        _, add, remove, items = av
-        return _first(items, (flags | add) & ~remove)
-    if op is c.ATOMIC_GROUP:
-        return _first(av, flags)
-    if op is c.BRANCH:
-        out: set[str] = set()
-        any_empty = False
-        for items in av[1]:
-            chars, empty = _first(items, flags)
-            if chars is None:
-                return None, True
-            out |= chars
-            any_empty |= empty
-        return out, any_empty
-    if op in (c.MAX_REPEAT, c.MIN_REPEAT, c.POSSESSIVE_REPEAT):
-        low, _, items = av
-        chars, empty = _first(items, flags)
-        return chars, empty or low == 0
-    if op in (c.AT, c.ASSERT, c.ASSERT_NOT):  # anchors and lookarounds match no character
-        return set(), True
-    return None, True  # back references, conditionals ...

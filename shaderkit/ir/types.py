@@ -1,14 +1,14 @@
 """The type system shared by the checker, the IR and every backend.
 
-Types are small frozen values compared by equality. Names (`float`, `vec3`, `mat4` ...) are the
-language's own; each backend spells them through its table in `targets/`.
+Types are small values compared and hashed by their fields, never changed once made (by
+convention, as the IR's expressions and `Span`: see `shaderkit/ir/nodes.py`). Names (`float`,
+`vec3`, `mat4` ...) are the language's own; each backend spells them through its table in `targets/`.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from enum import Enum
-
-from shaderkit.dataclass_cache import dataclass
 
 
 class Kind(Enum):
@@ -17,12 +17,7 @@ class Kind(Enum):
     UINT = "uint"
     BOOL = "bool"
 
-    # The members are singletons compared by identity: hashed by identity too, in C (Enum's
-    # __hash__ is Python code hashing the name, paid by every dict and set of kinds or types).
-    __hash__ = object.__hash__
 
-
-_KIND_NAMES = {k: k.value for k in Kind}
 _VEC_PREFIX = {Kind.FLOAT: "vec", Kind.INT: "ivec", Kind.UINT: "uvec", Kind.BOOL: "bvec"}
 
 
@@ -36,13 +31,13 @@ class Type:
         return False
 
 
-@dataclass(frozen=True)
+@dataclass(unsafe_hash=True)
 class Scalar(Type):
     kind: Kind
 
     @property
     def name(self) -> str:  # type: ignore[override]
-        return _KIND_NAMES[self.kind]  # (not `kind.value`: two Python-level calls on 3.11)
+        return self.kind.value
 
     @property
     def is_numeric(self) -> bool:
@@ -52,7 +47,7 @@ class Scalar(Type):
         return self.name
 
 
-@dataclass(frozen=True)
+@dataclass(unsafe_hash=True)
 class Vector(Type):
     kind: Kind
     size: int
@@ -73,7 +68,7 @@ class Vector(Type):
         return self.name
 
 
-@dataclass(frozen=True)
+@dataclass(unsafe_hash=True)
 class Matrix(Type):
     """A square float matrix, column-major: `size` columns of `vec<size>`."""
 
@@ -102,14 +97,14 @@ class StructKind(Enum):
     VARYINGS = "Varyings"
 
 
-@dataclass(frozen=True)
+@dataclass(unsafe_hash=True)
 class Field:
     name: str
     type: Type
     builtin: str | None = None  # "position", "global_invocation_id", ... for Varyings/Attributes
 
 
-@dataclass(frozen=True, eq=False)
+@dataclass(eq=False)
 class StructType(Type):
     """A named struct. Identity is the (unique, mangled) name."""
 
@@ -133,7 +128,7 @@ class StructType(Type):
         return self.name
 
 
-@dataclass(frozen=True)
+@dataclass(unsafe_hash=True)
 class TextureType(Type):
     name: str = "Texture2D"  # type: ignore[misc]
 
@@ -141,7 +136,7 @@ class TextureType(Type):
         return self.name
 
 
-@dataclass(frozen=True)
+@dataclass(unsafe_hash=True)
 class VoidType(Type):
     name: str = "None"  # type: ignore[misc]
 
