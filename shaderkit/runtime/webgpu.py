@@ -179,24 +179,29 @@ def unavailable_reason() -> str | None:
     return _locked(_reason)
 
 
+def _describe() -> str:
+    _W.get_device()
+    info = _W.adapter.info
+    return (f"WebGPU: {info['device']} ({info['adapter_type']}) via {info['backend_type']}, "
+            f"textures {_W.texture_format}")
+
+
 def describe() -> str:
     """e.g. 'WebGPU: llvmpipe (LLVM 15.0.6, 256 bits) (CPU) via Vulkan, textures rgba32float'."""
-    def job() -> str:
-        _W.get_device()
-        info = _W.adapter.info
-        return (f"WebGPU: {info['device']} ({info['adapter_type']}) via {info['backend_type']}, "
-                f"textures {_W.texture_format}")
+    return _locked(_describe)
 
-    return _locked(job)
+
+def _limits() -> DeviceLimits:
+    lim = _W.get_device().limits
+    return DeviceLimits("wgsl", _describe(), int(lim["max-texture-dimension-2d"]),
+                        max_lanes=int(lim["max-compute-workgroups-per-dimension"]) * WORKGROUP,
+                        max_workgroups=int(lim["max-compute-workgroups-per-dimension"]),
+                        max_storage_binding=int(lim["max-storage-buffer-binding-size"]))
 
 
 def limits() -> DeviceLimits:
     """The device's size limits (`shaderkit.runtime.limits`)."""
-    lim = _W.get_device().limits
-    return DeviceLimits("wgsl", describe(), int(lim["max-texture-dimension-2d"]),
-                        max_lanes=int(lim["max-compute-workgroups-per-dimension"]) * WORKGROUP,
-                        max_workgroups=int(lim["max-compute-workgroups-per-dimension"]),
-                        max_storage_binding=int(lim["max-storage-buffer-binding-size"]))
+    return _locked(_limits)
 
 
 def _check_dispatch(e: ir.EntryPoint, prep: Prepared, lim: DeviceLimits) -> None:
@@ -611,7 +616,7 @@ def run_webgpu(
 
 def _run_job(program: ir.Program, prep: Prepared) -> dict[str, np.ndarray]:
     _W.get_device()
-    lim = limits()  # textures over the device's size are refused, larger runs tiled
+    lim = _limits()  # textures over the device's size are refused, larger runs tiled (the lock is held)
     check_textures(texture_sizes(prep.textures), lim)
     if prep.n == 0:
         return empty_outputs(prep)  # a 0-sized dispatch or binding aborts the process in wgpu
