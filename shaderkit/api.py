@@ -6,7 +6,7 @@ import itertools
 from dataclasses import dataclass
 from pathlib import Path
 
-from shaderkit.compiler import check_program, load_modules, option_decls
+from shaderkit.compiler import Include, check_program, include_paths, load_modules, option_decls
 from shaderkit.diagnostics import Diagnostic, ShaderkitError, Span
 from shaderkit.emit import ALL_TARGETS, GLSL_TARGETS, Output, emit_target
 from shaderkit.interface import interface_diagnostics
@@ -46,9 +46,9 @@ class Effect:
     """One effect compiled for one set of option values (one variant)."""
 
     def __init__(self, text: str, path: str, options: dict[str, object] | None = None,
-                 include: list[str] | None = None):
+                 include: Include = None):
         self.path = path
-        self.include = list(include or [])
+        self.include = include_paths(include, path)
         self.modules = load_modules(text, path, self.include)
         self.program: Program = checked_interface(check_program(self.modules, options))
         self.options = dict(self.program.options)
@@ -145,7 +145,7 @@ class Effect:
         raise ValueError(f"unknown backend {backend!r}: use 'numpy', 'glsl' or 'wgsl'")
 
 
-def load(path: str | Path, options: dict[str, object] | None = None, include: list[str] | None = None) -> Effect:
+def load(path: str | Path, options: dict[str, object] | None = None, include: Include = None) -> Effect:
     """Compile the effect at `path`; user mistakes raise `ShaderkitError` with every diagnostic."""
     p = Path(path)
     try:
@@ -156,5 +156,5 @@ def load(path: str | Path, options: dict[str, object] | None = None, include: li
 
 
 def load_source(text: str, path: str = "effect.py", options: dict[str, object] | None = None,
-                include: list[str] | None = None) -> Effect:
+                include: Include = None) -> Effect:
     return Effect(text, path, options, include)

@@ -5,6 +5,8 @@ front end (parse, modules) -> checker -> IR. Backends and the runtime take it fr
 
 from __future__ import annotations
 
+import os
+from collections.abc import Sequence
 from pathlib import Path
 
 from shaderkit.check.checker import Checker, OptionDecl
@@ -23,9 +25,37 @@ def _guarded(fn, path: str):
         raise ShaderkitError([Diagnostic("E005", "program nested too deeply", Span(path, 1, 1, 1, 1))]) from None
 
 
-def load_modules(text: str, path: str, include: list[str] | None = None) -> ModuleSet:
+Include = str | os.PathLike | Sequence[str | os.PathLike] | None
+
+
+def include_paths(include: object, path: str) -> list[str]:
+    """`include` (one folder, or a list or tuple of folders, each a str or os.PathLike) as a
+    list of folder names. Anything else is refused with E006, naming the argument: a bare
+    string must not be iterated (`"lib"` would search `l`, `i`, `b`, and `"/"` the whole disk)."""
+    if include is None:
+        return []
+    items = [include] if isinstance(include, str | os.PathLike) else include
+    if not isinstance(items, list | tuple):
+        raise _bad_argument(f"include= takes a folder or a list of folders, not {type(include).__name__}", path)
+    out: list[str] = []
+    for item in items:
+        name = os.fspath(item) if isinstance(item, str | os.PathLike) else None
+        if not isinstance(name, str):
+            raise _bad_argument(f"include= folders are str or os.PathLike, not {type(item).__name__}", path)
+        if name == "" or "\0" in name:
+            raise _bad_argument(f"include= folder {name!r} is not a folder name", path)
+        out.append(name)
+    return out
+
+
+def _bad_argument(message: str, path: str) -> ShaderkitError:
+    return ShaderkitError([Diagnostic("E006", message, Span(path, 0, 0, 0, 0))])
+
+
+def load_modules(text: str, path: str, include: Include = None) -> ModuleSet:
     sink = DiagnosticSink()
-    modules = _guarded(lambda: load_program_modules(text, path, include, sink), path)
+    folders = include_paths(include, path)
+    modules = _guarded(lambda: load_program_modules(text, path, folders, sink), path)
     sink.raise_if_any()
     return modules
 
@@ -54,13 +84,13 @@ def _is_option(stmt) -> bool:
 
 
 def compile_source(text: str, path: str = "effect.py", options: dict[str, object] | None = None,
-                   include: list[str] | None = None) -> Program:
+                   include: Include = None) -> Program:
     """Check effect source `text` (shown as `path` in diagnostics) into the IR of one variant."""
     return check_program(load_modules(text, path, include), options)
 
 
 def compile_file(path: str | Path, options: dict[str, object] | None = None,
-                 include: list[str] | None = None) -> Program:
+                 include: Include = None) -> Program:
     p = Path(path)
     try:
         text = p.read_text(encoding="utf-8")

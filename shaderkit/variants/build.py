@@ -33,7 +33,7 @@ from pathlib import Path
 
 from shaderkit import __version__
 from shaderkit.api import Effect
-from shaderkit.compiler import load_modules, option_decls
+from shaderkit.compiler import include_paths, load_modules, option_decls
 from shaderkit.diagnostics import Diagnostic, ShaderkitError, Span
 from shaderkit.emit import Output
 from shaderkit.frontend.modules import ModuleSet
@@ -85,7 +85,8 @@ class EffectSource:
         except (OSError, UnicodeDecodeError) as e:
             diag = Diagnostic("E004", f"cannot read `{p}`: {e}", Span(str(p), 0, 0, 0, 0))
             raise ShaderkitError([diag]) from None
-        return cls(load_modules(text, str(p), list(include)), include)
+        folders = include_paths(include, str(p))  # (a bare string is one folder, not its letters)
+        return cls(load_modules(text, str(p), folders), folders)
 
     @classmethod
     def from_effect(cls, effect: Effect) -> EffectSource:
