@@ -345,7 +345,7 @@ def private_cache(tmp_path: Path, monkeypatch):
 
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))
     monkeypatch.setattr(compiled, "_MEMO", {})
-    return tmp_path / "cache" / "shaderkit" / "render" / "v1"
+    return tmp_path / "cache" / "shaderkit" / "render" / "v2"
 
 
 def test_an_edited_effect_is_recompiled_not_served_from_the_cache(tmp_path: Path, private_cache: Path):
@@ -355,7 +355,7 @@ def test_an_edited_effect_is_recompiled_not_served_from_the_cache(tmp_path: Path
     fx.write_text(FLAT.format(field="tint"))
     text = '[[objects]]\nmesh = "cube"\neffect = "flat.py"\n'
     assert "tint" in scene(text, tmp_path).objects[0].use.fields
-    assert len(list(private_cache.rglob("*.pickle"))) == 1
+    assert len(list(private_cache.rglob("*.json"))) == 1
     compiled._MEMO.clear()  # a new process: only the disk cache is left
     fx.write_text(FLAT.format(field="glow"))
     assert "glow" in scene(text, tmp_path).objects[0].use.fields
@@ -367,7 +367,7 @@ def test_a_damaged_cache_entry_is_ignored_and_rewritten(tmp_path: Path, private_
     (tmp_path / "flat.py").write_text(FLAT.format(field="tint"))
     text = '[[objects]]\nmesh = "cube"\neffect = "flat.py"\n'
     scene(text, tmp_path)
-    (entry,) = private_cache.rglob("*.pickle")
+    (entry,) = private_cache.rglob("*.json")
     entry.write_bytes(b"not a pickle")
     compiled._MEMO.clear()
     assert "tint" in scene(text, tmp_path).objects[0].use.fields

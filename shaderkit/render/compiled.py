@@ -3,31 +3,40 @@
 A scene names up to a dozen effect variants; parsing and checking them is most of a cold
 `shaderkit render` (about 1.3 s for the lab on this machine), while the renderer only needs
 the checked IR `Program`, the option declarations and the glsl330 / WGSL text. So each
-variant is stored as one pickled entry under `<cache>/render/v1/` (the cache folder of
+variant is stored as one JSON entry under `<cache>/render/v2/` (the cache folder of
 `shaderkit.variants.cache`), keyed by the compiler's fingerprint, the effect's path and the
 option values, and served only while every source file it came from still has the same
-sha256. Lark's grammar cache is a pickle in the same folder: the same trust. A damaged or
-stale entry is ignored and rewritten. SHADERKIT_RENDER_CACHE=0 turns the disk cache off.
+sha256. The entry is data only (`shaderkit.datacache`: parsed JSON with a format, a key and a
+checksum; the IR objects rebuilt by `ObjectCodec` from the IR's own classes, nothing else), so
+a cache folder shared between CI jobs can at worst make a render miss, never run code. A
+damaged, doctored, foreign or stale entry is ignored and rewritten. SHADERKIT_RENDER_CACHE=0
+turns the disk cache off.
 """
 
 from __future__ import annotations
 
+import dataclasses
+import enum
 import hashlib
 import os
-import pickle
 from dataclasses import dataclass, field
+from functools import cache
 from pathlib import Path
+from types import ModuleType
 
+from shaderkit import datacache, diagnostics
 from shaderkit.api import load
+from shaderkit.backends.common import Emitted
 from shaderkit.check.checker import OptionDecl
 from shaderkit.compiler import option_decls
 from shaderkit.emit import Output, emit_target
-from shaderkit.files import write_atomically
+from shaderkit.ir import nodes, types
 from shaderkit.ir.nodes import Program
+from shaderkit.passes import tree_pass
 
 __all__ = ["CompiledEffect", "compile_effect"]
 
-FORMAT = "shaderkit-render-effect/1"
+FORMAT = "shaderkit-render-effect/2"  # /1 was a pickle
 TARGETS = ("glsl330", "wgsl")
 
 
@@ -87,24 +96,50 @@ def _folder() -> Path | None:
         return None
     from shaderkit.variants.cache import default_cache_dir
 
-    return default_cache_dir() / "render" / "v1"
+    return default_cache_dir() / "render" / "v2"
 
 
-def _read(file: Path) -> dict | None:
+def _classes(module: ModuleType) -> list[type]:
+    return [v for v in vars(module).values() if isinstance(v, type) and v.__module__ == module.__name__
+            and (dataclasses.is_dataclass(v) or issubclass(v, enum.Enum))]
+
+
+@cache
+def _codec() -> datacache.ObjectCodec:
+    """The IR's own classes and the few around it: all an entry can make."""
+    return datacache.ObjectCodec([*_classes(nodes), *_classes(types), diagnostics.Span, OptionDecl, Output,
+                                  Emitted])
+
+
+def _read(file: Path, key: str) -> CompiledEffect | None:
+    payload, _problem = datacache.read_entry(file, FORMAT, key)
+    if not isinstance(payload, dict) or not isinstance(payload.get("sources"), dict):
+        return None  # none, damaged, or written by another version: a miss, rewritten below
     try:
-        entry = pickle.loads(file.read_bytes())
-    except FileNotFoundError:
+        with tree_pass():  # an IR is as deep as its longest operator chain
+            program, decls, outputs = _codec().decode(payload["effect"])
+    except (ValueError, TypeError, KeyError, RecursionError):
         return None
-    except Exception:  # damaged, or written by another version: a miss
+    if not (isinstance(program, Program) and isinstance(decls, dict) and isinstance(outputs, dict)
+            and isinstance(payload.get("path"), str)):
         return None
-    return entry if isinstance(entry, dict) and entry.get("format") == FORMAT else None
+    try:
+        if not _fresh(payload):
+            return None
+    except TypeError:  # a well-formed entry holding the wrong kinds of values
+        return None
+    return CompiledEffect(payload["path"], program, decls, outputs)
 
 
-def _write(file: Path, entry: dict) -> None:
-    try:  # readers see the old entry or the whole new one
-        write_atomically(file, lambda f: pickle.dump(entry, f, protocol=pickle.HIGHEST_PROTOCOL))
-    except OSError:
-        pass  # an unwritable cache must not stop a render
+def _write(file: Path, key: str, effect: CompiledEffect) -> None:
+    try:
+        with tree_pass():
+            data = _codec().encode([effect.program, effect.option_decls, effect._outputs])
+        sources = {p: _digest(t) for p, t in effect.program.sources.items()}
+        # readers see the old entry or the whole new one
+        datacache.write_entry(file, FORMAT, key, {"path": effect.path, "sources": sources, "effect": data})
+    except (OSError, ValueError, RecursionError):
+        pass  # an unwritable cache (or a value JSON cannot hold) must not stop a render
 
 
 def compile_effect(path: Path, options: dict[str, object] | None = None) -> CompiledEffect:
@@ -116,18 +151,14 @@ def compile_effect(path: Path, options: dict[str, object] | None = None) -> Comp
     if hit is not None and _fresh({"sources": {p: _digest(t) for p, t in hit.program.sources.items()}}):
         return hit
     folder = _folder()
-    file = folder / key[:2] / f"{key}.pickle" if folder is not None else None
-    entry = _read(file) if file is not None else None
-    if entry is not None and _fresh(entry):
-        effect = CompiledEffect(entry["path"], entry["program"], entry["decls"], entry["outputs"])
-    else:
+    file = folder / key[:2] / f"{key}.json" if folder is not None else None
+    effect = _read(file, key) if file is not None else None
+    if effect is None:
         e = load(path, options or None)
         effect = CompiledEffect(str(path), e.program, option_decls(e.modules))
         for t in TARGETS:
             effect.outputs(t)
         if file is not None:
-            _write(file, {"format": FORMAT, "path": effect.path, "program": effect.program,
-                          "decls": effect.option_decls, "outputs": effect._outputs,
-                          "sources": {p: _digest(t) for p, t in effect.program.sources.items()}})
+            _write(file, key, effect)
     _MEMO[key] = effect
     return effect

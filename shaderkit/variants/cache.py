@@ -3,8 +3,11 @@
 One entry per (effect sources, option values, target, compiler): its key is the sha256 of all
 of those (see `cache_key`), so a changed module, option or compiler simply misses. An entry is
 one JSON file `<root>/variants/v1/<key[:2]>/<key>.json` holding the emitted files, their
-validation diagnostics and the variant's reflection, plus a sha256 of that payload. A file
-whose JSON, key or checksum does not hold up is reported, deleted and rebuilt — never served.
+validation diagnostics and the variant's reflection, plus a sha256 of that payload (the
+envelope is `shaderkit.datacache`'s, shared with the render cache: data only, parsed, never
+executed). A file whose JSON, format, key, checksum or shape does not hold up is reported,
+deleted and rebuilt — never served; a doctored entry with a good checksum can name no file
+outside the output folder (a file name is a plain name) and cannot crash the build.
 
 Writes go to a temporary file in the same folder and are renamed into place, so concurrent
 builders (two CI jobs, two terminals) only ever see whole entries; when both build the same
@@ -22,8 +25,7 @@ from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
 
-from shaderkit import __version__
-from shaderkit.files import write_atomically
+from shaderkit import __version__, datacache
 
 __all__ = ["CACHE_FORMAT", "VariantCache", "cache_key", "compiler_fingerprint", "default_cache_dir"]
 
@@ -72,12 +74,6 @@ def compiler_fingerprint() -> str:
 def _canonical(obj: object, sort_keys: bool = True) -> bytes:
     text = json.dumps(obj, sort_keys=sort_keys, separators=(",", ":"), ensure_ascii=False, allow_nan=False)
     return text.encode()
-
-
-def _payload_bytes(payload: object) -> bytes:
-    # insertion order is kept (the reflection reads as the compiler wrote it), and json.loads then
-    # json.dumps of the same settings gives these bytes back, so the checksum can be recomputed
-    return _canonical(payload, sort_keys=False)
 
 
 def _option_repr(v: object) -> object:
@@ -149,12 +145,9 @@ class VariantCache:
     def put(self, key: str, payload: dict) -> None:
         """Store `payload` atomically; a cache that cannot be written only costs speed."""
         path = self.path(key)
-        checksum = hashlib.sha256(_payload_bytes(payload)).hexdigest()
-        entry = {"format": CACHE_FORMAT, "key": key, "checksum": checksum, "payload": payload}
-        data = _canonical(entry, sort_keys=False)
         try:  # no fsync: after a crash a torn entry fails its checksum and is rebuilt
-            write_atomically(path, data)
-        except OSError as e:
+            datacache.write_entry(path, CACHE_FORMAT, key, payload)
+        except (OSError, ValueError) as e:
             self.warn(f"cannot write cache entry {path}: {e}")
             return
         self.stats.writes += 1
@@ -162,24 +155,41 @@ class VariantCache:
 
 def _check_entry(raw: bytes, key: str) -> dict | str:
     """The payload, or why the entry cannot be trusted."""
-    try:
-        entry = json.loads(raw.decode("utf-8"))
-    except (UnicodeDecodeError, json.JSONDecodeError) as e:
-        return f"unreadable JSON: {e.__class__.__name__}"
-    if not isinstance(entry, dict) or entry.get("format") != CACHE_FORMAT:
-        return "unknown format"
-    if entry.get("key") != key:
-        return "stored under the wrong key"
-    payload = entry.get("payload")
+    payload, problem = datacache.check_entry(raw, CACHE_FORMAT, key)
+    if problem is not None:
+        return problem
+    return _payload_problem(payload) or payload
+
+
+def _payload_problem(payload: object) -> str | None:
+    """Why a payload (whose checksum held) is not one `build_variants` can use, or None."""
     if not isinstance(payload, dict):
         return "no payload"
-    if hashlib.sha256(_payload_bytes(payload)).hexdigest() != entry.get("checksum"):
-        return "checksum mismatch"
-    for out in payload.get("outputs", []):
-        text = out.get("text")
-        if not isinstance(text, str) or hashlib.sha256(text.encode()).hexdigest() != out.get("sha256"):
+    outputs = payload.get("outputs")
+    if not isinstance(outputs, list) or not isinstance(payload.get("reflection", {}), dict):
+        return "outputs or reflection of the wrong kind"
+    for out in outputs:
+        if not isinstance(out, dict):
+            return "an output of the wrong kind"
+        text, name = out.get("text"), out.get("filename")
+        if not isinstance(text, str) or hashlib.sha256(text.encode("utf-8", "surrogatepass")).hexdigest() \
+                != out.get("sha256"):
             return "an output's text does not match its sha256"
-    return payload
+        if not isinstance(name, str) or not _plain_name(name):
+            return "an output's file name is not a plain name"
+        if not all(isinstance(out.get(k), str | None) for k in ("entry", "stage")):
+            return "an output's entry or stage of the wrong kind"
+    for d in payload.get("diagnostics", []) if isinstance(payload.get("diagnostics", []), list) else [None]:
+        if not (isinstance(d, dict) and all(isinstance(d.get(k), str) for k in ("code", "message", "file"))
+                and all(isinstance(d.get(k), int) for k in ("line", "col", "end_line", "end_col"))
+                and isinstance(d.get("notes", []), list)):
+            return "a diagnostic of the wrong kind"
+    return None
+
+
+def _plain_name(name: str) -> bool:
+    # what `emit` makes (`effect.entry.target.ext`): no folder, nothing that climbs out of one
+    return name not in ("", ".", "..") and not any(c in name for c in "/\\\0")
 
 
 def _warn_stderr(message: str) -> None:
