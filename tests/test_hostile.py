@@ -410,3 +410,213 @@ def test_a_valid_effect_importing_a_sibling_opens_only_the_two_files_and_the_lib
     opened = {os.path.realpath(a) for e, a in r.events if e == "open"}
     assert opened == {os.path.realpath(main), os.path.realpath(tmp_path / "helpers.py"),
                       os.path.realpath(REPO / "library" / "noise.py")}, opened
+
+
+# ---------------------------------------------------------------------------------------------
+# Hostile path and file names reach generated code only as inert text (issue 19, security 1)
+#
+# The effect's folder, its file name (which is the effect's name) and an imported module's
+# folder hold each hostile string; every target is emitted and must (a) still validate
+# (glslangValidator, naga, Python's `compile` of the NumPy module: compiled, never executed),
+# (b) differ from the outputs for an ordinary name only inside comments or string literals,
+# and (c) carry the name back exactly where it is shown (the NumPy docstrings). `/` and NUL
+# cannot be in a file name; `*/` is made from a folder name ending in `*`.
+
+import ast as _pyast  # noqa: E402  (this section's own imports, kept with it)
+import io as _io  # noqa: E402
+import json as _json  # noqa: E402
+import re as _re  # noqa: E402
+import tokenize as _tokenize  # noqa: E402
+
+HOSTILE_NAMES = [
+    'd""" + __import__("os").system("touch pwned") + """',
+    "q'''+__import__('os').system('touch pwned')+'''",
+    "back\\slash\\U0001\\N{x}\\",
+    "line\nfn injected() {}\nbreak",
+    "cr\rvt\x0bff\x0cesc\x1b[31mdel\x7f",
+    "nel\x85ls\u2028ps\u2029",
+    "star*",
+    "#hash ${x} `tick` <script> {{}} %s",
+    "non-ascii é 漢字 😀",
+]
+PLAIN = "plain"
+
+HOSTILE_MAIN = '''from helpers import half
+
+
+class A(Attributes):
+    pos: vec3
+
+
+class V(Varyings):
+    position: vec4 = builtin.position
+    uv: vec2
+
+
+@vertex
+def vs(a: A) -> V:
+    return V(vec4(a.pos, 1.0), a.pos.xy)
+
+
+@fragment
+def fs(v: V) -> vec4:
+    return vec4(half(v.uv.x), v.uv.y, 0.25, 1.0)
+
+
+class C(Attributes):
+    gid: uvec3 = builtin.global_invocation_id
+
+
+@compute(workgroup_size=(4, 1, 1))
+def cs(c: C) -> float:
+    return half(float(c.gid.x))
+'''
+HOSTILE_HELPER = "def half(x: float) -> float:\n    return x * 0.5\n"
+HOSTILE_TARGETS = ("glsl330", "glsl450", "gles300", "wgsl", "numpy")
+
+
+def _hostile_tree(root: Path, name: str) -> Path:
+    """`root/<name>/<name>.py` importing `helpers` from `root/<name>/lib<name>`... (via include)."""
+    folder = root / name / "x"
+    lib = root / name / ("lib" + name)
+    folder.mkdir(parents=True)
+    lib.mkdir()
+    (lib / "helpers.py").write_text(HOSTILE_HELPER)
+    (folder / (name + ".py")).write_text(HOSTILE_MAIN)
+    return folder / (name + ".py")
+
+
+def _hostile_load(root: Path, name: str):
+    path = _hostile_tree(root, name)
+    return load(path, include=str(path.parent.parent / ("lib" + name)))
+
+
+def _c_code(text: str) -> str:
+    """GLSL / WGSL / JS text without its `//` line comments (none of ours is inside a string)."""
+    return "\n".join(_re.sub(r"//.*", "//", line) for line in text.split("\n"))
+
+
+def _python_code(text: str) -> str:
+    """The NumPy module's AST dump with every string constant and comment blanked."""
+    tree = _pyast.parse(text)
+    for node in _pyast.walk(tree):
+        if isinstance(node, _pyast.Constant) and isinstance(node.value, str):
+            node.value = ""
+    return _pyast.dump(tree)
+
+
+@pytest.fixture(scope="module")
+def hostile_plain(tmp_path_factory):
+    return _hostile_load(tmp_path_factory.mktemp("plain"), PLAIN)
+
+
+@pytest.mark.parametrize("name", HOSTILE_NAMES, ids=[ascii(n)[1:30] for n in HOSTILE_NAMES])
+def test_a_hostile_path_is_inert_text_in_every_target(tmp_path: Path, monkeypatch, hostile_plain, name: str) -> None:
+    monkeypatch.chdir(tmp_path)  # where the payloads would `touch pwned`
+    effect = _hostile_load(tmp_path, name)
+    assert effect.name == name
+    for target in HOSTILE_TARGETS:
+        mine, theirs = effect.outputs(target), hostile_plain.outputs(target)
+        assert len(mine) == len(theirs)
+        for m, t in zip(mine, theirs, strict=True):
+            assert m.emitted.text.count("\n") == t.emitted.text.count("\n"), "a name added a line"
+            assert len(m.emitted.source_map) == len(t.emitted.source_map)
+            if target == "numpy":
+                code = compile(m.emitted.text, "<hostile>", "exec")  # valid Python; not executed
+                assert code is not None
+                assert _python_code(m.emitted.text) == _python_code(t.emitted.text)
+                toks = list(_tokenize.generate_tokens(_io.StringIO(m.emitted.text).readline))
+                assert not [tk for tk in toks if tk.type == _tokenize.ERRORTOKEN]
+            else:
+                assert _c_code(m.emitted.text) == _c_code(t.emitted.text)
+    # the docstrings read back the exact names (escaped text, not a changed text)
+    doc = _pyast.get_docstring(_pyast.parse(effect.compile("numpy")), clean=False)
+    assert str(effect.path) in doc and f"`{name}`" in doc
+    helper_docs = [_pyast.get_docstring(f, clean=False) for f in _pyast.walk(_pyast.parse(effect.compile("numpy")))
+                   if isinstance(f, _pyast.FunctionDef)]
+    lib = str(Path(effect.path).parent.parent.resolve() / ("lib" + name) / "helpers.py")
+    assert any(d and f"[{lib}:1]" in d for d in helper_docs), helper_docs
+    assert not (tmp_path / "pwned").exists()
+
+
+@pytest.mark.parametrize("name", HOSTILE_NAMES, ids=[ascii(n)[1:30] for n in HOSTILE_NAMES])
+def test_a_hostile_path_still_validates(tmp_path: Path, name: str) -> None:
+    from conftest import missing
+
+    from shaderkit.validate import naga
+    from shaderkit.validate.glslang import ToolNotFoundError, find_tool
+    from shaderkit.validate.run import validate_output
+
+    try:
+        find_tool("glslangValidator")
+    except ToolNotFoundError as e:
+        missing(str(e))
+    reason = naga.unavailable_reason()
+    if reason:
+        missing(reason)
+    effect = _hostile_load(tmp_path, name)
+    for target in ("glsl330", "glsl450", "gles300", "wgsl"):
+        for out in effect.outputs(target):
+            errors = [d for d in validate_output(effect.program, out) if d.severity == "error"]
+            assert errors == [], (target, errors)
+
+
+def test_a_hostile_path_runs_on_every_backend_with_the_right_numbers(tmp_path: Path, monkeypatch) -> None:
+    import numpy as np
+    from conftest import missing
+
+    from shaderkit.runtime import gl, webgpu
+    from shaderkit.validate import naga
+
+    monkeypatch.chdir(tmp_path)
+    effect = _hostile_load(tmp_path, HOSTILE_NAMES[0])
+    uv = np.array([[[0.5, 0.25], [1.0, 0.75]]], np.float32)
+    want = np.array([[[0.25, 0.25, 0.25, 1.0], [0.5, 0.75, 0.25, 1.0]]], np.float32)
+    np.testing.assert_allclose(effect.run("fs", inputs={"uv": uv})["color"], want)
+    np.testing.assert_allclose(effect.run("cs", grid=(4, 1, 1))["value"][0, 0, :, 0], [0, 0.5, 1, 1.5])
+    naga.configure_backends(["Vulkan"])  # (wgpu's GL adapter would take moderngl's context)
+    for backend, runtime in (("glsl", gl), ("wgsl", webgpu)):
+        reason = runtime.unavailable_reason()
+        if reason is not None:
+            missing(f"{backend}: {reason}")
+        np.testing.assert_allclose(effect.run("fs", backend=backend, inputs={"uv": uv})["color"], want, atol=1e-6)
+    assert not (tmp_path / "pwned").exists()
+
+
+def _js_code(text: str) -> str:
+    """JS text with its JSON string literals emptied, then its `//` comments."""
+    return _c_code(_re.sub(r'"(?:[^"\\\n]|\\.)*"', '""', text))
+
+
+def _packages(root: Path, name: str) -> dict[str, str]:
+    from shaderkit.variants.build import EffectSource, build_variants
+    from shaderkit.variants.package import package_files
+
+    path = _hostile_tree(root, name)
+    src = EffectSource.from_file(path, [str(path.parent.parent / ("lib" + name))])
+    result = build_variants(src, None, ("gles300", "wgsl"), jobs=1, validate=False)
+    assert result.ok
+    files, _ = package_files(["threejs", "webgpu"], result.variants, result.spaces)
+    return {rel[len(name):]: text for rel, text in files.items()}  # by kind: `.three.js` ...
+
+
+@pytest.mark.parametrize("name", HOSTILE_NAMES, ids=[ascii(n)[1:30] for n in HOSTILE_NAMES])
+def test_a_hostile_name_stays_inside_the_engine_packages_comments(tmp_path: Path, name: str) -> None:
+    import shutil
+    import subprocess
+
+    from conftest import missing
+
+    node = shutil.which("node")
+    if node is None:
+        missing("node is not on PATH")
+    mine, plain = _packages(tmp_path / "h", name), _packages(tmp_path / "p", PLAIN)
+    assert mine.keys() == plain.keys() == {".three.js", ".webgpu.json", ".webgpu.js"}
+    assert _json.loads(mine[".webgpu.json"])["effect"] == name
+    for kind in (".three.js", ".webgpu.js"):
+        assert mine[kind].count("\n") == plain[kind].count("\n"), "a name added a line"
+        assert _js_code(mine[kind]) == _js_code(plain[kind])
+        f = tmp_path / ("m" + kind.replace(".", "_") + ".mjs")
+        f.write_text(mine[kind], encoding="utf-8")
+        done = subprocess.run([node, "--check", str(f)], capture_output=True, text=True, timeout=60)
+        assert done.returncode == 0, (kind, done.stderr)
