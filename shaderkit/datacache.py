@@ -33,20 +33,27 @@ __all__ = ["ObjectCodec", "check_entry", "entry_bytes", "payload_bytes", "read_e
 
 
 def payload_bytes(payload: object) -> bytes:
-    """The bytes the checksum is taken over. Insertion order is kept, and `json.loads` then this
-    gives the same bytes back, so a reader can recompute the checksum of what it parsed. ASCII
-    only (`\\u` escapes), so any str (a file name's lone surrogates too) encodes."""
+    """How a payload is written (and what its checksum is taken over): compact JSON, insertion
+    order kept, ASCII only (`\\u` escapes), so any str (a file name's lone surrogates too) encodes."""
     text = json.dumps(payload, sort_keys=False, separators=(",", ":"), ensure_ascii=True, allow_nan=False)
     return text.encode("ascii")
 
 
+def _head(fmt: str, key: str, checksum: str) -> bytes:
+    # the entry's bytes up to its payload: `{"format":...,"key":...,"checksum":...,"payload":`
+    return payload_bytes({"format": fmt, "key": key, "checksum": checksum})[:-1] + b',"payload":'
+
+
 def entry_bytes(fmt: str, key: str, payload: object) -> bytes:
-    checksum = hashlib.sha256(payload_bytes(payload)).hexdigest()
-    return payload_bytes({"format": fmt, "key": key, "checksum": checksum, "payload": payload})
+    body = payload_bytes(payload)
+    return _head(fmt, key, hashlib.sha256(body).hexdigest()) + body + b"}"
 
 
 def check_entry(raw: bytes, fmt: str, key: str) -> tuple[Any, str | None]:
-    """(payload, None), or (None, why the entry cannot be trusted)."""
+    """(payload, None), or (None, why the entry cannot be trusted).
+
+    The checksum is over the payload's bytes as they lie in the file (the head before them must be
+    exactly what `entry_bytes` writes), so checking it costs a hash, not a re-encoding."""
     try:
         entry = json.loads(raw.decode("utf-8"))
     except (UnicodeDecodeError, ValueError, RecursionError) as e:
@@ -57,16 +64,14 @@ def check_entry(raw: bytes, fmt: str, key: str) -> tuple[Any, str | None]:
         return None, f"format {entry['format'][:80]!r}, expected {fmt!r}"
     if entry.get("key") != key:
         return None, "stored under the wrong key"
-    if "payload" not in entry:
+    checksum = entry.get("checksum")
+    if "payload" not in entry or not isinstance(checksum, str):
         return None, "no payload"
-    payload = entry["payload"]
-    try:
-        digest = hashlib.sha256(payload_bytes(payload)).hexdigest()
-    except (ValueError, RecursionError):
-        return None, "payload does not re-encode"
-    if digest != entry.get("checksum"):
+    head = _head(fmt, key, checksum)
+    if not (raw.startswith(head) and raw.endswith(b"}")) \
+            or hashlib.sha256(raw[len(head):-1]).hexdigest() != checksum:
         return None, "checksum mismatch"
-    return payload, None
+    return entry["payload"], None
 
 
 def read_entry(path: Path, fmt: str, key: str) -> tuple[Any, str | None]:
@@ -90,119 +95,134 @@ def write_entry(path: Path, fmt: str, key: str, payload: object) -> None:
 class ObjectCodec:
     """dataclass / enum graphs <-> JSON data, for the classes given and nothing else.
 
-    Encoded forms: None, bools, ints, strs and finite floats as themselves; lists as lists;
-    `{"t": [...]}` a tuple, `{"d": [[k, v], ...]}` a dict, `{"f": "inf"}` a non-finite float,
-    `{"e": class, "v": value}` an enum member, `{"c": class, "id": n, "a": {field: ...}}` a
-    dataclass object (its init fields only) and `{"r": n}` a later reference to the same object,
-    so shared objects stay shared (struct types compare by identity of name, bodies by `id`).
-    Decoding builds objects with their own constructors, only of the classes given (by
-    `module:qualname`); anything else is a ValueError, so a doctored entry can make wrong data
-    at worst, never run code. Run deep graphs under `passes.tree_pass()` (both ways recurse).
+    `encode(obj)` gives `{"classes": [module:qualname ...], "data": ...}`. In `data`: None, bools,
+    ints, strs and finite floats are themselves and lists are lists; everything else is a
+    one-key object: `{"t": [...]}` a tuple, `{"d": [k, v, k, v ...]}` a dict, `{"f": "inf"}` a
+    non-finite float, `{"e": [class, value]}` an enum member, `{"o": [class, field values ...]}`
+    a dataclass object (its init fields, in order) and `{"r": n}` the n-th object again, so shared
+    objects stay shared (struct types compare by name, analyses key bodies by `id`). Decoding
+    makes objects only of the classes given, with all of their fields set as an `__init__` would
+    (a frozen class's too), so a doctored entry can make wrong data at worst, never run code;
+    anything malformed is a ValueError. Run deep graphs under `passes.tree_pass()` (both ways
+    recurse).
     """
 
     def __init__(self, classes: Iterable[type]) -> None:
         self._by_name: dict[str, type] = {}
+        self._fields: dict[type, tuple[str, ...]] = {}
         for cls in classes:
-            if not (dataclasses.is_dataclass(cls) or issubclass(cls, enum.Enum)):
+            if dataclasses.is_dataclass(cls):
+                fs = dataclasses.fields(cls)
+                if any(not f.init for f in fs) or hasattr(cls, "__slots__") or hasattr(cls, "__post_init__"):
+                    raise TypeError(f"{cls!r}: only plain dataclasses (init fields, a __dict__) are stored")
+                self._fields[cls] = tuple(f.name for f in fs)
+            elif not issubclass(cls, enum.Enum):
                 raise TypeError(f"{cls!r} is neither a dataclass nor an Enum")
-            self._by_name[self._name(cls)] = cls
+            self._by_name[f"{cls.__module__}:{cls.__qualname__}"] = cls
 
-    @staticmethod
-    def _name(cls: type) -> str:
-        return f"{cls.__module__}:{cls.__qualname__}"
-
-    def encode(self, obj: object) -> Any:
-        ids: dict[int, int] = {}
+    def encode(self, obj: object) -> dict[str, Any]:
+        table: dict[type, int] = {}
+        names: list[str] = []
+        refs: dict[int, int] = {}
         keep: list[object] = []  # keeps every encoded object alive, so no id() is reused meanwhile
-        counter = itertools.count()
+        fields = self._fields
+
+        def cls_index(cls: type) -> int:
+            n = table.get(cls)
+            if n is None:
+                name = f"{cls.__module__}:{cls.__qualname__}"
+                if self._by_name.get(name) is not cls:
+                    raise ValueError(f"{name} is not a class this cache stores")
+                n = table[cls] = len(names)
+                names.append(name)
+            return n
 
         def enc(o: object) -> Any:
-            if o is None or isinstance(o, bool | int | str):
+            t = type(o)
+            if o is None or t is bool or t is int or t is str:
                 return o
-            if isinstance(o, float):
-                return o if math.isfinite(o) else {"f": repr(o)}
-            if isinstance(o, enum.Enum):
-                return {"e": self._known(type(o)), "v": enc(o.value)}
-            if isinstance(o, list):
-                return [enc(x) for x in o]
-            if isinstance(o, tuple) and type(o) is tuple:
-                return {"t": [enc(x) for x in o]}
-            if isinstance(o, dict):
-                return {"d": [[enc(k), enc(v)] for k, v in o.items()]}
-            if dataclasses.is_dataclass(o) and not isinstance(o, type):
-                n = ids.get(id(o))
+            if t is float:
+                return o if math.isfinite(o) else {"f": repr(o)}  # type: ignore[arg-type]
+            if t is list:
+                return [enc(x) for x in o]  # type: ignore[attr-defined]
+            if t is tuple:
+                return {"t": [enc(x) for x in o]}  # type: ignore[attr-defined]
+            if t is dict:
+                return {"d": [enc(x) for kv in o.items() for x in kv]}  # type: ignore[attr-defined]
+            names_ = fields.get(t)
+            if names_ is not None:
+                n = refs.get(id(o))
                 if n is not None:
                     if n < 0:
-                        raise ValueError(f"a cycle through {type(o).__qualname__}")
+                        raise ValueError(f"a cycle through {t.__qualname__}")
                     return {"r": n}
-                name = self._known(type(o))
-                ids[id(o)] = -1
+                refs[id(o)] = -1
                 keep.append(o)
-                args = {f.name: enc(getattr(o, f.name)) for f in dataclasses.fields(o) if f.init}
-                n = ids[id(o)] = next(counter)  # numbered when done: a reference follows its object
-                return {"c": name, "id": n, "a": args}
-            raise ValueError(f"cannot store a {type(o).__qualname__}")
+                item = [cls_index(t), *(enc(getattr(o, f)) for f in names_)]
+                refs[id(o)] = next(counter)  # numbered when done: a reference follows its object
+                return {"o": item}
+            if isinstance(o, enum.Enum):
+                return {"e": [cls_index(t), enc(o.value)]}
+            raise ValueError(f"cannot store a {t.__qualname__}")
 
-        return enc(obj)
+        counter = itertools.count()
+        data = enc(obj)
+        return {"classes": names, "data": data}
 
-    def _known(self, cls: type) -> str:
-        name = self._name(cls)
-        if self._by_name.get(name) is not cls:
-            raise ValueError(f"{name} is not a class this cache stores")
-        return name
-
-    def decode(self, data: Any) -> Any:
-        made: dict[int, object] = {}
+    def decode(self, encoded: Any) -> Any:
+        if not isinstance(encoded, dict) or not isinstance(encoded.get("classes"), list):
+            raise ValueError("not an encoded graph")
+        classes: list[type] = []
+        for name in encoded["classes"]:
+            cls = self._by_name.get(name) if isinstance(name, str) else None
+            if cls is None:
+                raise ValueError(f"{str(name)[:80]} is not a class this cache stores")
+            classes.append(cls)
+        fields = [self._fields.get(c) for c in classes]
+        made: list[object] = []
+        new = object.__new__
 
         def dec(d: Any) -> Any:
-            if d is None or isinstance(d, bool | int | float | str):
-                return d
-            if isinstance(d, list):
+            t = type(d)
+            if t is list:
                 return [dec(x) for x in d]
-            if not isinstance(d, dict) or len(d) not in (1, 2, 3):
+            if t is not dict:
+                return d  # None, bool, int, float, str: what json.loads makes besides
+            if len(d) != 1:
                 raise ValueError("not an encoded value")
-            if "t" in d and len(d) == 1:
-                return tuple(dec(x) for x in _list(d["t"]))
-            if "d" in d and len(d) == 1:
-                return {_hashable(dec(_pair(kv)[0])): dec(_pair(kv)[1]) for kv in _list(d["d"])}
-            if "f" in d and len(d) == 1:
-                if d["f"] not in ("inf", "-inf", "nan"):
-                    raise ValueError("not a non-finite float")
-                return float(d["f"])
-            if "r" in d and len(d) == 1:
-                if d["r"] not in made:
-                    raise ValueError("a reference to an object not yet read")
-                return made[d["r"]]
-            if "e" in d and "v" in d and len(d) == 2:
-                cls = self._class(d["e"])
-                if not issubclass(cls, enum.Enum):
-                    raise ValueError(f"{d['e']} is not an enum")
-                return cls(dec(d["v"]))
-            if "c" in d and "id" in d and "a" in d:
-                cls = self._class(d["c"])
-                if not dataclasses.is_dataclass(cls) or not isinstance(d["a"], dict):
-                    raise ValueError(f"{d['c']} is not a dataclass")
-                init = {f.name for f in dataclasses.fields(cls) if f.init}
-                if not set(d["a"]) <= init:
-                    raise ValueError(f"{d['c']} has no field {sorted(set(d['a']) - init)[0]!r}")
-                args = {k: dec(v) for k, v in d["a"].items()}
-                if not isinstance(d["id"], int) or d["id"] in made:
-                    raise ValueError("a bad object id")
-                try:
-                    obj = cls(**args)
-                except TypeError as e:  # a missing field
-                    raise ValueError(str(e)) from None
-                made[d["id"]] = obj
+            ((tag, v),) = d.items()
+            if tag == "o":
+                k = v[0] if type(v) is list and v and type(v[0]) is int else -1
+                names = fields[k] if 0 <= k < len(fields) else None
+                if names is None or len(v) != len(names) + 1:
+                    raise ValueError("a malformed object")
+                obj = new(classes[k])
+                obj.__dict__.update(zip(names, [dec(x) for x in v[1:]], strict=True))
+                made.append(obj)
                 return obj
+            if tag == "r":
+                if type(v) is not int or not 0 <= v < len(made):
+                    raise ValueError("a reference to an object not yet read")
+                return made[v]
+            if tag == "t":
+                return tuple(dec(x) for x in _list(v))
+            if tag == "d":
+                items = [dec(x) for x in _list(v)]
+                if len(items) % 2:
+                    raise ValueError("a dict of odd length")
+                return {_hashable(k): val for k, val in zip(items[::2], items[1::2], strict=True)}
+            if tag == "f":
+                if v not in ("inf", "-inf", "nan"):
+                    raise ValueError("not a non-finite float")
+                return float(v)
+            if tag == "e":
+                k = v[0] if type(v) is list and len(v) == 2 and type(v[0]) is int else -1
+                if not 0 <= k < len(classes) or fields[k] is not None:
+                    raise ValueError("a malformed enum member")
+                return classes[k](dec(v[1]))
             raise ValueError("not an encoded value")
 
-        return dec(data)
-
-    def _class(self, name: object) -> type:
-        cls = self._by_name.get(name) if isinstance(name, str) else None
-        if cls is None:
-            raise ValueError(f"{str(name)[:80]} is not a class this cache stores")
-        return cls
+        return dec(encoded.get("data"))
 
 
 def _list(x: object) -> list:

@@ -115,8 +115,8 @@ def _doctored(raw: bytes, edit) -> bytes:
 
 
 
-def _effect_list(payload: dict) -> None:
-    payload["effect"][0]["c"] = "posix:system"
+def _foreign_class(payload: dict) -> None:
+    payload["effect"]["classes"][0] = "posix:system"
 
 
 DAMAGE = {
@@ -125,7 +125,7 @@ DAMAGE = {
     "wrong checksum": lambda raw, marker: raw.replace(b"1.0", b"2.0", 1),
     "future format": lambda raw, marker: raw.replace(compiled.FORMAT.encode(), b"shaderkit-render-effect/99"),
     "planted pickle": lambda raw, marker: pickle.dumps(_Payload(marker)),
-    "foreign class, good checksum": lambda raw, marker: _doctored(raw, _effect_list),
+    "foreign class, good checksum": lambda raw, marker: _doctored(raw, _foreign_class),
     "json bomb": lambda raw, marker: b"[" * 200_000 + b"]" * 200_000,
 }
 
