@@ -12,7 +12,11 @@ a Python-style escape (`\\n`, `\\x1b`, `\\u2028`, `\\udcff`), which reads as wha
 
 from __future__ import annotations
 
-__all__ = ["comment_text", "docstring_text", "string_literal"]
+import re
+
+__all__ = ["comment_text", "docstring_text", "escape_lone_surrogates", "string_literal"]
+
+_SURROGATE = re.compile("[\ud800-\udfff]")
 
 
 def _escape(ch: str) -> str:
@@ -69,3 +73,14 @@ def docstring_text(text: str) -> str:
 def string_literal(text: str) -> str:
     """A Python string literal whose value is `text` (`repr`: escapes whatever is not printable)."""
     return repr(text)
+
+
+def escape_lone_surrogates(json_text: str) -> str:
+    """JSON (or JS) text from `json.dumps(..., ensure_ascii=False)` that UTF-8 can encode: a lone
+    surrogate (what an undecodable byte of a file name becomes) can only be inside a string
+    there, and is written as its `\\udcXX` escape, which JSON and JS read back as the same."""
+    try:
+        json_text.encode("utf-8")
+        return json_text
+    except UnicodeEncodeError:
+        return _SURROGATE.sub(lambda m: f"\\u{ord(m.group()):04x}", json_text)

@@ -33,6 +33,7 @@ from pathlib import Path
 
 from shaderkit import __version__
 from shaderkit.api import Effect
+from shaderkit.backends.text_safety import escape_lone_surrogates
 from shaderkit.compiler import include_paths, load_modules, option_decls
 from shaderkit.diagnostics import Diagnostic, ShaderkitError, Span
 from shaderkit.emit import Output
@@ -685,4 +686,4 @@ def json_text(obj: object, depth: int = 2, indent: str = "  ") -> str:
             items = [f"{inner}{json.dumps(k, ensure_ascii=False)}: {dump(v, level + 1)}" for k, v in o.items()]
             return "{\n" + ",\n".join(items) + f"\n{pad}}}"
         return "[\n" + ",\n".join(f"{inner}{dump(v, level + 1)}" for v in o) + f"\n{pad}]"
-    return dump(obj, 0) + "\n"
+    return escape_lone_surrogates(dump(obj, 0)) + "\n"  # (a file name's undecodable bytes)

@@ -73,7 +73,7 @@ def compiler_fingerprint() -> str:
 
 def _canonical(obj: object, sort_keys: bool = True) -> bytes:
     text = json.dumps(obj, sort_keys=sort_keys, separators=(",", ":"), ensure_ascii=False, allow_nan=False)
-    return text.encode()
+    return text.encode("utf-8", "surrogatepass")  # (a file name's undecodable bytes are lone surrogates)
 
 
 def _option_repr(v: object) -> object:

@@ -22,7 +22,7 @@ from collections.abc import Mapping, Sequence
 from typing import Any
 
 from shaderkit import __version__
-from shaderkit.backends.text_safety import comment_text
+from shaderkit.backends.text_safety import comment_text, escape_lone_surrogates
 from shaderkit.diagnostics import Diagnostic, ShaderkitError, Span
 from shaderkit.variants.build import VariantBuild, json_text
 from shaderkit.variants.space import VariantSpace, display_value, format_value
@@ -40,7 +40,7 @@ def _err(message: str, path: str, hint: str | None = None) -> ShaderkitError:
 
 
 def _js(value: object) -> str:
-    return json.dumps(value, ensure_ascii=False)
+    return escape_lone_surrogates(json.dumps(value, ensure_ascii=False))
 
 
 def _num(v: object) -> str:
