@@ -620,3 +620,46 @@ def test_a_hostile_name_stays_inside_the_engine_packages_comments(tmp_path: Path
         f.write_text(mine[kind], encoding="utf-8")
         done = subprocess.run([node, "--check", str(f)], capture_output=True, text=True, timeout=60)
         assert done.returncode == 0, (kind, done.stderr)
+
+
+# The escaping itself, over any text (surrogates and every separator included): a comment stays
+# one inert line, a docstring reads back exactly (`ast.literal_eval`: literals only, nothing
+# runs), and ordinary text is left as it is (so ordinary paths give byte-identical outputs).
+
+from hypothesis import given as _given  # noqa: E402
+from hypothesis import settings as _settings  # noqa: E402
+from hypothesis import strategies as _st  # noqa: E402
+
+from shaderkit.backends.text_safety import comment_text, docstring_text  # noqa: E402
+
+_ANY_TEXT = _st.text(_st.characters(blacklist_categories=()), max_size=40) | _st.text(
+    _st.sampled_from('"\'\\*/\n\r\x0b\x0c\x85\u2028\u2029\x00\x1b\u202eé#{}$`'), max_size=20)
+
+
+def _ordinary(s: str) -> bool:
+    return s.isprintable() and not any(c in s for c in "\\\"'") and "*/" not in s
+
+
+@_settings(max_examples=400, deadline=None)
+@_given(_ANY_TEXT)
+def test_comment_text_is_one_inert_line(s: str) -> None:
+    for ascii_only in (False, True):
+        c = comment_text(s, ascii_only=ascii_only)
+        assert c.isprintable() and "*/" not in c and not c.endswith("\\")
+        assert c.isascii() or not ascii_only
+        if _ordinary(s) and (s.isascii() or not ascii_only):
+            assert c == s
+
+
+@_settings(max_examples=400, deadline=None)
+@_given(_ANY_TEXT)
+def test_docstring_text_reads_back_exactly(s: str) -> None:
+    d = docstring_text(s)
+    assert d.isprintable() and '"' not in d
+    assert _pyast.literal_eval('"""' + d + '"""') == s
+    module = f'def f():\n    """{d}"""\n    return 1\n'
+    tree = _pyast.parse(module)
+    assert _pyast.get_docstring(tree.body[0], clean=False) == s
+    assert len(tree.body) == 1 and len(tree.body[0].body) == 2
+    if _ordinary(s):
+        assert d == s
