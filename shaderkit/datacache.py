@@ -110,12 +110,15 @@ class ObjectCodec:
     def __init__(self, classes: Iterable[type]) -> None:
         self._by_name: dict[str, type] = {}
         self._fields: dict[type, tuple[str, ...]] = {}
+        self._slotted: set[type] = set()  # `slots=True` classes: no __dict__ to fill
         for cls in classes:
             if dataclasses.is_dataclass(cls):
                 fs = dataclasses.fields(cls)
-                if any(not f.init for f in fs) or hasattr(cls, "__slots__") or hasattr(cls, "__post_init__"):
-                    raise TypeError(f"{cls!r}: only plain dataclasses (init fields, a __dict__) are stored")
+                if any(not f.init for f in fs) or hasattr(cls, "__post_init__"):
+                    raise TypeError(f"{cls!r}: only plain dataclasses (init fields, no __post_init__) are stored")
                 self._fields[cls] = tuple(f.name for f in fs)
+                if not any("__dict__" in vars(k) for k in cls.__mro__):  # instances without a __dict__
+                    self._slotted.add(cls)
             elif not issubclass(cls, enum.Enum):
                 raise TypeError(f"{cls!r} is neither a dataclass nor an Enum")
             self._by_name[f"{cls.__module__}:{cls.__qualname__}"] = cls
@@ -181,6 +184,7 @@ class ObjectCodec:
         fields = [self._fields.get(c) for c in classes]
         made: list[object] = []
         new = object.__new__
+        slotted = self._slotted
 
         def dec(d: Any) -> Any:
             t = type(d)
@@ -196,8 +200,14 @@ class ObjectCodec:
                 names = fields[k] if 0 <= k < len(fields) else None
                 if names is None or len(v) != len(names) + 1:
                     raise ValueError("a malformed object")
-                obj = new(classes[k])
-                obj.__dict__.update(zip(names, [dec(x) for x in v[1:]], strict=True))
+                cls = classes[k]
+                obj = new(cls)
+                values = [dec(x) for x in v[1:]]
+                if cls in slotted:
+                    for name, value in zip(names, values, strict=True):
+                        object.__setattr__(obj, name, value)  # as a frozen class's __init__ does
+                else:
+                    obj.__dict__.update(zip(names, values, strict=True))
                 made.append(obj)
                 return obj
             if tag == "r":

@@ -98,3 +98,16 @@ def test_only_the_given_classes_are_made_and_cycles_are_refused() -> None:
                 {"classes": good["classes"], "data": {"f": "1e400"}}):
         with pytest.raises(ValueError):
             codec.decode(bad)
+
+
+@dataclass(frozen=True, slots=True)
+class _Slotted:
+    a: int
+    b: tuple
+
+
+def test_frozen_and_slotted_dataclasses_are_rebuilt_with_every_field() -> None:
+    codec = datacache.ObjectCodec([_Slotted, _Node])
+    value = [_Slotted(1, (2, "x")), _Node(_Slotted(3, ()))]
+    back = codec.decode(json.loads(json.dumps(codec.encode(value))))
+    assert back == value and type(back[0]) is _Slotted

@@ -138,8 +138,8 @@ def _write(file: Path, key: str, effect: CompiledEffect) -> None:
         sources = {p: _digest(t) for p, t in effect.program.sources.items()}
         # readers see the old entry or the whole new one
         datacache.write_entry(file, FORMAT, key, {"path": effect.path, "sources": sources, "effect": data})
-    except (OSError, ValueError, RecursionError):
-        pass  # an unwritable cache (or a value JSON cannot hold) must not stop a render
+    except (OSError, ValueError, TypeError, RecursionError):
+        pass  # an unwritable cache (or a value or class it cannot hold) must not stop a render
 
 
 def compile_effect(path: Path, options: dict[str, object] | None = None) -> CompiledEffect:
