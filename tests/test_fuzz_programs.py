@@ -150,3 +150,43 @@ def test_the_generator_covers_the_language() -> None:
     found = sum(c in text for cs in COVERAGE.values() for c in cs)
     total = sum(len(cs) for cs in COVERAGE.values())
     assert found >= 0.9 * total, [c for cs in COVERAGE.values() for c in cs if c not in text]
+
+
+# A hostile path (issue 19, security 1): any text as the effect's path and so its name (`/`
+# anywhere, `*/`, quotes, backslashes, separators, surrogates), on random programs. The outputs
+# must differ from those for `fuzz.py` only inside comments and string literals, and the NumPy
+# module must still be Python (compiled here, never executed).
+
+import re  # noqa: E402
+
+from hypothesis import strategies as st  # noqa: E402
+
+HOSTILE_PATHS = st.text(st.characters(blacklist_categories=(), blacklist_characters="\0"), min_size=1,
+                        max_size=30).map(lambda s: f"/tmp/{s}/x{s}.py")
+
+
+def _outside_comments(text: str) -> str:
+    return re.sub(r"//.*", "//", text)
+
+
+def _python_outside_strings(text: str) -> str:
+    tree = ast.parse(text)
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Constant) and isinstance(node.value, str):
+            node.value = ""
+    return ast.dump(tree)
+
+
+@settings(FUZZ, max_examples=n(60))
+@given(g=programs(), path=HOSTILE_PATHS)
+def test_a_hostile_path_changes_only_comments_and_strings(g: Generated, path: str) -> None:
+    plain = load_source(g.source, "fuzz.py", g.options)
+    hostile = load_source(g.source, path, g.options)
+    for target in ("glsl330", "glsl450", "gles300", "wgsl", "numpy"):
+        for a, b in zip(hostile.outputs(target), plain.outputs(target), strict=True):
+            assert a.emitted.text.count("\n") == b.emitted.text.count("\n"), (target, path)
+            if target == "numpy":
+                compile(a.emitted.text, "<hostile>", "exec")
+                assert _python_outside_strings(a.emitted.text) == _python_outside_strings(b.emitted.text)
+            else:
+                assert _outside_comments(a.emitted.text) == _outside_comments(b.emitted.text), (target, path)
