@@ -39,7 +39,10 @@ def include_paths(include: object, path: str) -> list[str]:
         raise _bad_argument(f"include= takes a folder or a list of folders, not {type(include).__name__}", path)
     out: list[str] = []
     for item in items:
-        name = os.fspath(item) if isinstance(item, str | os.PathLike) else None
+        try:
+            name = os.fspath(item) if isinstance(item, str | os.PathLike) else None
+        except TypeError:  # an __fspath__ that returns neither str nor bytes
+            name = None
         if not isinstance(name, str):
             raise _bad_argument(f"include= folders are str or os.PathLike, not {type(item).__name__}", path)
         if name == "" or "\0" in name:

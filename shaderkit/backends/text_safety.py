@@ -2,8 +2,10 @@
 
 Every writer that puts a path or a name it did not make itself into emitted text goes through
 here, so that such text can only ever be an inert part of a comment or a string literal, never
-code: a folder named `d` + three double quotes + `+ __import__("os").system(...)` must not end a NumPy module's
-docstring, a newline in a file name must not end a WGSL, GLSL or JS line comment.
+code: a folder named `d` + three double quotes + ` + __import__("os").system(...)` must not end
+a NumPy module's docstring, a newline in a file name must not end a WGSL or JS line comment.
+(Names the DSL itself defines are identifiers, and option values are numbers or bools: those
+need nothing. JSON text is escaped by `json.dumps`; `escape_lone_surrogates` makes it UTF-8.)
 
 The rule for each function: printable text other than backslash (and the few characters named)
 comes out unchanged, so ordinary paths give byte-identical output; anything else is written as
@@ -14,7 +16,7 @@ from __future__ import annotations
 
 import re
 
-__all__ = ["comment_text", "docstring_text", "escape_lone_surrogates", "string_literal"]
+__all__ = ["comment_text", "docstring_text", "escape_lone_surrogates"]
 
 _SURROGATE = re.compile("[\ud800-\udfff]")
 
@@ -68,11 +70,6 @@ def docstring_text(text: str) -> str:
     """`text` for the inside of a triple-double-quoted Python docstring (not a raw one): the string's
     value holds `text` exactly, on one line, and no quote in it can close the docstring."""
     return _escaped(text, '"', False)
-
-
-def string_literal(text: str) -> str:
-    """A Python string literal whose value is `text` (`repr`: escapes whatever is not printable)."""
-    return repr(text)
 
 
 def escape_lone_surrogates(json_text: str) -> str:
