@@ -120,9 +120,11 @@ def _read(file: Path, key: str) -> CompiledEffect | None:
             program, decls, outputs = _codec().decode(payload["effect"])
     except (ValueError, TypeError, KeyError, RecursionError):
         return None
-    if not (isinstance(program, Program) and isinstance(decls, dict) and isinstance(outputs, dict)
-            and isinstance(payload.get("path"), str)):
-        return None
+    if not (isinstance(program, Program) and isinstance(payload.get("path"), str)
+            and isinstance(decls, dict) and all(isinstance(d, OptionDecl) for d in decls.values())
+            and isinstance(outputs, dict) and all(isinstance(o, list) and all(
+                isinstance(x, Output) and isinstance(x.emitted, Emitted) for x in o) for o in outputs.values())):
+        return None  # well-formed data of the wrong kinds (a doctored entry): a miss too
     try:
         if not _fresh(payload):
             return None
