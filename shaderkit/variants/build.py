@@ -31,7 +31,8 @@ from pathlib import Path
 
 from shaderkit import __version__
 from shaderkit.api import Effect
-from shaderkit.compiler import load_modules, option_decls
+from shaderkit.backends.text_safety import escape_lone_surrogates
+from shaderkit.compiler import include_paths, load_modules, option_decls
 from shaderkit.diagnostics import Diagnostic, ShaderkitError, Span
 from shaderkit.emit import Output
 from shaderkit.files import locked_folder, write_all
@@ -84,7 +85,8 @@ class EffectSource:
         except (OSError, UnicodeDecodeError) as e:
             diag = Diagnostic("E004", f"cannot read `{p}`: {e}", Span(str(p), 0, 0, 0, 0))
             raise ShaderkitError([diag]) from None
-        return cls(load_modules(text, str(p), list(include)), include)
+        folders = include_paths(include, str(p))  # (a bare string is one folder, not its letters)
+        return cls(load_modules(text, str(p), folders), folders)
 
     @classmethod
     def from_effect(cls, effect: Effect) -> EffectSource:
@@ -761,4 +763,4 @@ def json_text(obj: object, depth: int = 2, indent: str = "  ") -> str:
             items = [f"{inner}{json.dumps(k, ensure_ascii=False)}: {dump(v, level + 1)}" for k, v in o.items()]
             return "{\n" + ",\n".join(items) + f"\n{pad}}}"
         return "[\n" + ",\n".join(f"{inner}{dump(v, level + 1)}" for v in o) + f"\n{pad}]"
-    return dump(obj, 0) + "\n"
+    return escape_lone_surrogates(dump(obj, 0)) + "\n"  # (a file name's undecodable bytes)
