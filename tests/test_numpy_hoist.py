@@ -1,5 +1,5 @@
 """Loop-invariant code motion, inlining and common subexpressions in the NumPy backend
-(`shaderkit/backends/numpy_opt.py`): what moves gives the same bits, what must stay stays,
+(the IR passes in `shaderkit/ir/passes/`): what moves gives the same bits, what must stay stays,
 and the generated source shows the hoist where expected."""
 
 from __future__ import annotations

@@ -22,9 +22,9 @@ from typing import Any
 import numpy as np
 
 from shaderkit.backends.common import Emitted, Writer
-from shaderkit.backends.numpy_opt import TabledFor, Tabulate, optimise
 from shaderkit.diagnostics import Diagnostic, ShaderkitError, Span
 from shaderkit.ir import nodes as ir
+from shaderkit.ir.passes import LoopTables, Table, optimise
 from shaderkit.ir.types import (
     Kind,
     Matrix,
@@ -60,9 +60,12 @@ def emit_numpy(program: ir.Program, hoist: bool = True) -> Emitted:
     `shaderkit.runtime.npshader`), with one function per helper and per entry point, a
     `<entry>_body` function holding each entry's code, and an `ENTRY_POINTS` table.
     `hoist`: inline small helpers called in loops and move loop invariants out of loops
-    (`numpy_opt`; the values are bit for bit the same either way)."""
+    (the IR passes `shaderkit.ir.passes.optimise`; the values are bit for bit the same either way)."""
     with tree_pass():  # the writer walks expressions recursively, as the compiler does
-        return _ModuleWriter(optimise(program) if hoist else program).emit()
+        if not hoist:
+            return _ModuleWriter(program, LoopTables()).emit()
+        hoisted = optimise(program)
+        return _ModuleWriter(hoisted.program, hoisted.tables).emit()
 
 
 # ---------------------------------------------------------------------------------------------
@@ -232,8 +235,9 @@ class _FnInfo:
 
 
 class _ModuleWriter:
-    def __init__(self, program: ir.Program) -> None:
+    def __init__(self, program: ir.Program, loops: LoopTables) -> None:
         self.p = program
+        self.loops = loops  # which `for` loops fill or read a table of hoisted values
         self.t = load_table("numpy")
         self.w = Writer()
         self.taken: set[str] = set(_MODULE_NAMES)
@@ -661,7 +665,7 @@ class _FunctionWriter:
         self.scopes: list[dict[str, str]] = [{}]
         self.decl_py: dict[int, str] = {}
         self.hoisted: dict[str, Type] = {}  # pyname -> type, zero-initialised at the top
-        # Tabulate.table -> (list, loop var, names, scope level of the list)
+        # Table.name -> (list, loop var, names, scope level of the list)
         self.tables: dict[str, tuple[str, str, list[str], int]] = {}
         self.is_helper = entry is None
         self.discard_entry = (
@@ -724,8 +728,8 @@ class _FunctionWriter:
                 elif isinstance(s, ir.If):
                     block(s.then)
                     block(s.orelse)
-                elif isinstance(s, TabledFor) and s.source is not None:
-                    block(s.body, {s.var} | set(s.source.names))
+                elif isinstance(s, ir.ForRange) and (t := self.m.loops.reads(s)) is not None:
+                    block(s.body, {s.var} | set(t.names))
                 elif isinstance(s, ir.ForRange):
                     block(s.body, {s.var})
                 elif isinstance(s, ir.While):
@@ -874,11 +878,11 @@ class _FunctionWriter:
             return self.stmt_assign(s, ctx)
         if isinstance(s, ir.If):
             return self.stmt_if(s, ctx)
-        if isinstance(s, Tabulate):
-            return self.stmt_tabulate(s, ctx)
-        if isinstance(s, TabledFor):
-            return self.stmt_tabled_for(s, ctx)
         if isinstance(s, ir.ForRange):
+            if (t := self.m.loops.fills(s)) is not None:
+                return self.stmt_tabulate(s, t, ctx)
+            if (t := self.m.loops.reads(s)) is not None:
+                return self.stmt_tabled_for(s, t, ctx)
             return self.stmt_for(s, ctx)
         if isinstance(s, ir.While):
             return self.stmt_while(s, ctx)
@@ -1097,10 +1101,10 @@ class _FunctionWriter:
         finally:
             self.scopes.pop()
 
-    def stmt_tabulate(self, s: Tabulate, ctx: _Ctx) -> _Ctx:
+    def stmt_tabulate(self, s: ir.ForRange, t: Table, ctx: _Ctx) -> _Ctx:
         """The values an outer loop would recompute, once per iteration of this inner loop's
-        range, kept in a list (`numpy_opt.Tabulate`)."""
-        table = self._new_local(s.table)
+        range, kept in a list (`shaderkit.ir.passes.hoist`: `s` fills `t`)."""
+        table = self._new_local(t.name)
         level = len(self.scopes) - 1
         self.scopes.append({})
         try:
@@ -1113,26 +1117,26 @@ class _FunctionWriter:
             self.scopes.append({})
             sub = replace(ctx, loop=_Loop(self.new_id(), False), loop_uniform=True)
             self.block(s.body, sub)
-            names = [self.scopes[-1].get(n) or self.lookup(n) for n in s.names]
+            names = [self.scopes[-1].get(n) or self.lookup(n) for n in t.names]
             self.scopes.pop()
             self.emit(f"{table}.append({_tuple_text(names)})")
             self.depth -= 1
-            self.tables[s.table] = (table, var, names, level)
+            self.tables[t.name] = (table, var, names, level)
         finally:
             self.scopes.pop()
         return ctx
 
-    def stmt_tabled_for(self, s: TabledFor, ctx: _Ctx) -> _Ctx:
-        """A loop whose hoisted values come from its table, one tuple per iteration."""
-        if s.source is None or s.source.table not in self.tables:
+    def stmt_tabled_for(self, s: ir.ForRange, t: Table, ctx: _Ctx) -> _Ctx:
+        """A loop whose hoisted values come from its table `t`, one tuple per iteration."""
+        if t.name not in self.tables:
             raise _Emit("a tabled loop without its table")
         if not self.loop_is_python(self.uniform(s.start) and self.uniform(s.stop), s.body, ctx):
             raise _Emit("a tabled loop must be lane-uniform")
-        table, var, names, level = self.tables[s.source.table]
+        table, var, names, level = self.tables[t.name]
         # read like a local: a compacting loop around this one (the table was built before it)
         # gathers the table's per-lane values to its lanes and restores them after it
         self.ref_log.append((table, level, False))
-        self.scopes.append(dict(zip([s.var, *s.source.names], [var, *names], strict=True)))
+        self.scopes.append(dict(zip([s.var, *t.names], [var, *names], strict=True)))
         try:
             start, _ = self.expr(s.start, ctx, bare=True)
             stop, _ = self.expr(s.stop, ctx, bare=True)
