@@ -55,16 +55,17 @@ def median_child_ms(cmd: list[str], runs: int, env: dict[str, str]) -> tuple[flo
 
 def stages(text: str, path: str) -> dict[str, Callable[[], object]]:
     """The measured pieces: the whole warm compile from text, parsing, checking, and the four
-    emitters with the check that feeds them (a fresh program each time: emitters keep
-    per-program analyses on it)."""
+    emitters with the check that feeds them (a fresh program each time, and one `Analyses` for
+    its four targets, as `shaderkit compile` has)."""
     from shaderkit.compiler import check_program, load_modules
-    from shaderkit.emit import emit_target
+    from shaderkit.emit import Analyses, emit_target
     from shaderkit.frontend import parser
 
     def compile_cached() -> None:  # source text -> four targets; the parsed module is cached by content
         program = check_program(load_modules(text, path))
+        analyses = Analyses(program)
         for t in TARGETS:
-            emit_target(program, t)
+            emit_target(program, t, analyses)
 
     def compile_from_text() -> None:
         parser._MODULE_CACHE.clear()
@@ -81,8 +82,9 @@ def stages(text: str, path: str) -> dict[str, Callable[[], object]]:
 
     def check_emit() -> None:
         p = check_program(modules)
+        analyses = Analyses(p)
         for t in TARGETS:
-            emit_target(p, t)
+            emit_target(p, t, analyses)
 
     compile_from_text()  # warm up imports, the grammar and the caches
     return {"compile": compile_from_text, "compile_cached": compile_cached, "parse": parse,

@@ -8,7 +8,7 @@ from pathlib import Path
 
 from shaderkit.compiler import check_program, load_modules, option_decls
 from shaderkit.diagnostics import Diagnostic, ShaderkitError, Span
-from shaderkit.emit import ALL_TARGETS, GLSL_TARGETS, Output, emit_target
+from shaderkit.emit import ALL_TARGETS, GLSL_TARGETS, Analyses, Output, emit_target
 from shaderkit.interface import interface_diagnostics
 from shaderkit.ir.nodes import Program
 from shaderkit.reflect import reflect
@@ -53,6 +53,7 @@ class Effect:
         self.program: Program = checked_interface(check_program(self.modules, options))
         self.options = dict(self.program.options)
         self._outputs: dict[str, list[Output]] = {}
+        self._analyses = Analyses(self.program)  # shared by this variant's targets
 
     @property
     def name(self) -> str:
@@ -77,13 +78,14 @@ class Effect:
         e.program = checked_interface(check_program(self.modules, merged))
         e.options = dict(e.program.options)
         e._outputs = {}
+        e._analyses = Analyses(e.program)
         return e
 
     def outputs(self, target: str) -> list[Output]:
         if target not in ALL_TARGETS:
             raise ShaderkitError([Diagnostic("E003", f"unknown target `{target}`", Span(self.path, 0, 0, 0, 0))])
         if target not in self._outputs:
-            self._outputs[target] = emit_target(self.program, target)
+            self._outputs[target] = emit_target(self.program, target, self._analyses)
         return self._outputs[target]
 
     def compile(self, target: str, entry: str | None = None) -> str:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from shaderkit.backends.common import Emitted
+from shaderkit.backends.common import Analyses, Emitted
 from shaderkit.ir.nodes import EntryPoint, Program, Stage
 from shaderkit.passes import tree_pass
 
@@ -30,26 +30,28 @@ def supports(target: str, entry: EntryPoint) -> bool:
     return not (entry.stage is Stage.COMPUTE and target in ("glsl330", "gles300"))
 
 
-def emit_target(program: Program, target: str) -> list[Output]:
-    """Every file `target` makes for `program` (one variant)."""
+def emit_target(program: Program, target: str, analyses: Analyses | None = None) -> list[Output]:
+    """Every file `target` makes for `program` (one variant). Pass one `Analyses(program)` to
+    every call of one compile: the targets share what they would each compute again (the GLSL
+    profiles' common text above all)."""
     with tree_pass():  # the writers recurse once per operand
-        return _emit(program, target)
+        return _emit(program, target, analyses if analyses is not None else Analyses(program))
 
 
-def _emit(program: Program, target: str) -> list[Output]:
+def _emit(program: Program, target: str, analyses: Analyses) -> list[Output]:
     if target in GLSL_TARGETS:
         from shaderkit.backends.glsl import emit_glsl
 
         return [
             Output(target, f"{program.effect}.{e.name}.{target}.{e.stage.extension}",
-                   emit_glsl(program, e.name, target), e.name, e.stage.value)
+                   emit_glsl(program, e.name, target, analyses), e.name, e.stage.value)
             for e in program.entry_points
             if supports(target, e)
         ]
     if target == "wgsl":
         from shaderkit.backends.wgsl import emit_wgsl
 
-        return [Output(target, f"{program.effect}.wgsl", emit_wgsl(program))]
+        return [Output(target, f"{program.effect}.wgsl", emit_wgsl(program, analyses))]
     if target == "numpy":
         from shaderkit.backends.numpy import emit_numpy
 

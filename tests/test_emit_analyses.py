@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 
 import shaderkit
-from shaderkit.backends.common import FloatTexts, facts_of
+from shaderkit.backends.common import Analyses, FloatTexts
 from shaderkit.backends.glsl import _assign, _fresh, _Taken
 from shaderkit.ir import nodes as ir
 from shaderkit.ir.types import INT, Kind, StructType, Type, Vector, kind_of
@@ -63,6 +63,7 @@ def _floor_ops(body: list[ir.Stmt]) -> set[tuple[ir.BinaryOp, Type]]:
 def test_body_facts_equal_the_separate_walks(path: Path):
     bodies = _bodies(path)
     assert bodies
+    analyses: dict[int, Analyses] = {}
     for program, body in bodies:
         facts = body_facts(body)
         assert facts.declared == _declared(body)
@@ -80,7 +81,8 @@ def test_body_facts_equal_the_separate_walks(path: Path):
         assert facts.assigned == assigned - {None}
         assert [t.name for t in facts.structs] == [t.name for t in _structs(body)]
         assert facts.int_floor_ops == _floor_ops(body)
-        assert facts_of(program, body) is facts_of(program, body)  # walked once per program
+        a = analyses.setdefault(id(program), Analyses(program))
+        assert a.facts(body) is a.facts(body)  # walked once per compile
 
 
 def test_facts_of_a_body_with_every_fact():
@@ -128,3 +130,22 @@ def test_glsl_taken_names_layer_over_the_reserved_words():
     }
     assert _fresh("y", taken) == "y_1"
     assert reserved == {"texture", "x_1"} and taken.names == {"x", "texture_", "x_2", "y", "y_", "y_1"}
+
+
+def test_one_compiles_analyses_are_an_explicit_object_not_stashed_on_the_program():
+    """The targets of one compile share an `Analyses`; the program itself carries nothing, and
+    the text is the same with a shared object, fresh ones, or none."""
+    from shaderkit.emit import TEXT_TARGETS, emit_target
+
+    program = shaderkit.load(ROOT / "examples" / "crt.py").program
+    before = dict(vars(program))
+    shared = Analyses(program)
+    together = {t: [o.emitted.text for o in emit_target(program, t, shared)] for t in TEXT_TARGETS}
+    assert vars(program) == before  # no per-compile values hidden in the program's __dict__
+    apart = {t: [o.emitted.text for o in emit_target(program, t)] for t in TEXT_TARGETS}
+    assert together == apart
+    other = shaderkit.load(ROOT / "library" / "crt.py").program
+    # an Analyses made for another program is not used for this one
+    assert [o.emitted.text for o in emit_target(other, "wgsl", shared)] == [
+        o.emitted.text for o in emit_target(other, "wgsl")
+    ]

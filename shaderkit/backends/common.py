@@ -1,4 +1,4 @@
-"""What every backend returns, the line writer they share, and their per-program analyses."""
+"""What every backend returns, the line writer they share, and one compile's analyses."""
 
 from __future__ import annotations
 
@@ -101,15 +101,33 @@ def _shortest_float32(bits: bytes) -> tuple[float, str]:
     raise AssertionError(f"no 9-digit decimal reads back as {v!r}")  # unreachable for a float32
 
 
-def per_program(program: ir.Program, key: tuple, compute: Callable[[], _T]) -> _T:
-    """`compute()`, once per program and `key`: analyses that every target, profile and entry
-    point of one compile asks for alike (the IR is not changed once checked)."""
-    cache = program.__dict__.setdefault("_emit_analysis", {})
-    if key not in cache:
-        cache[key] = compute()
-    return cache[key]
+class Analyses:
+    """One compile's per-program analyses: what every target, profile and entry point of that
+    compile asks for alike (a body's facts, GLSL's reach and global names, std140 offsets, the
+    text the three GLSL profiles share), computed once. The caller that compiles one program to
+    several targets makes one and passes it to each `emit_target`; without one, each call
+    makes its own (the same text, computed again). The IR is not changed once checked.
+
+    Keys may hold `id()`s of the program's statement lists: the object holds the program, so
+    those lists stay alive and their ids stay theirs."""
+
+    def __init__(self, program: ir.Program) -> None:
+        self.program = program
+        self._memo: dict[tuple, object] = {}
+
+    def get(self, key: tuple, compute: Callable[[], _T]) -> _T:
+        """`compute()`, once per `key`."""
+        if key not in self._memo:
+            self._memo[key] = compute()
+        return self._memo[key]  # type: ignore[return-value]
+
+    def facts(self, body: list[ir.Stmt]) -> BodyFacts:
+        """`body_facts` of one of the program's function or entry bodies, walked once."""
+        return self.get(("facts", id(body)), lambda: body_facts(body))
 
 
-def facts_of(program: ir.Program, body: list[ir.Stmt]) -> BodyFacts:
-    """`body_facts` of one of `program`'s function or entry bodies, walked once per program."""
-    return per_program(program, ("facts", id(body)), lambda: body_facts(body))
+def analyses_for(program: ir.Program, analyses: Analyses | None) -> Analyses:
+    """`analyses` when it is `program`'s, else a fresh object for it."""
+    if analyses is not None and analyses.program is program:
+        return analyses
+    return Analyses(program)

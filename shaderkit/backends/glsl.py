@@ -15,7 +15,7 @@ from dataclasses import dataclass, fields, is_dataclass
 from enum import Enum
 from functools import cache, cached_property
 
-from shaderkit.backends.common import Emitted, FloatTexts, Writer, facts_of, per_program, shortest_float32
+from shaderkit.backends.common import Analyses, Emitted, FloatTexts, Writer, analyses_for, shortest_float32
 from shaderkit.diagnostics import Diagnostic, ShaderkitError, Span
 from shaderkit.ir import nodes as ir
 from shaderkit.ir.layout import layout
@@ -275,7 +275,7 @@ def _collect_struct(t: Type, seen: set[str], out: list[StructType]) -> None:
         out.append(t)  # after its field types: dependencies first
 
 
-def _reach(program: ir.Program, entry: ir.EntryPoint) -> _Reach:
+def _reach(program: ir.Program, entry: ir.EntryPoint, analyses: Analyses) -> _Reach:
     funcs = [program.function(n) for n in entry.functions]
     bodies = [f.body for f in funcs] + [entry.body]
     used: dict[str, StructType] = {}
@@ -297,7 +297,7 @@ def _reach(program: ir.Program, entry: ir.EntryPoint) -> _Reach:
         use(entry.input.type)
     use(entry.return_type)
     for body in bodies:
-        facts = facts_of(program, body)
+        facts = analyses.facts(body)
         for t in facts.structs:
             use(t)
         for op, t in facts.int_floor_ops:
@@ -738,16 +738,17 @@ class _Fn:
 
 
 class _GlslWriter:
-    def __init__(self, program: ir.Program, entry: ir.EntryPoint, d: Dialect):
+    def __init__(self, program: ir.Program, entry: ir.EntryPoint, d: Dialect, analyses: Analyses):
         self.p = program
+        self.a = analyses
         self.e = entry
         self.d = d
-        self.reach = per_program(program, ("reach", entry.name), lambda: _reach(program, entry))
+        self.reach = analyses.get(("reach", entry.name), lambda: _reach(program, entry, analyses))
         wrapper = {"out_color": "out_color"} if entry.stage is ir.Stage.FRAGMENT else {}
         if entry.stage is ir.Stage.COMPUTE:
             wrapper = {"out_data": "out_data", "OutData": "OutData"}
-        self.g = per_program(program, ("globals", entry.name, d.body_key),
-                              lambda: _name_globals(d, program, entry, self.reach, wrapper))
+        self.g = analyses.get(("globals", entry.name, d.body_key),
+                            lambda: _name_globals(d, program, entry, self.reach, wrapper))
         self.w = Writer()
 
     def type(self, t: Type) -> str:
@@ -797,8 +798,8 @@ class _GlslWriter:
         prof = self.d.profile
         for name in self.e.uniforms:
             b = self.p.uniform_block(name)
-            offsets, _ = per_program(self.p, ("std140", b.name),
-                                      lambda b=b: layout([f.type for f in b.fields], "std140"))
+            offsets, _ = self.a.get(("std140", b.name),
+                                   lambda b=b: layout([f.type for f in b.fields], "std140"))
             if offsets != [f.std140_offset for f in b.fields]:
                 raise ValueError(f"uniform block {b.name}: IR std140 offsets disagree with GLSL's std140")
             qual = f"std140, set = 0, binding = {b.binding}" if prof.binding_layout else "std140"
@@ -888,7 +889,7 @@ class _GlslWriter:
     def shared(self, key: tuple, write: Callable[[], None]) -> None:
         """The lines `write` writes, written for the first profile and the same lines for the
         others: `key` holds the dialect's `body_key` (what the text depends on)."""
-        self.w.extend(per_program(self.p, key, lambda: self._lines_of(write)))
+        self.w.extend(self.a.get(key, lambda: self._lines_of(write)))
 
     def _lines_of(self, write: Callable[[], None]) -> tuple[list[str], list[Span | None]]:
         w, self.w = self.w, Writer()
@@ -906,10 +907,10 @@ class _GlslWriter:
         # A local must not hide a module-level name the body may use, nor a GLSL built-in
         # function (the writer itself calls some the user never wrote: `clamp` for `saturate`).
         reserved = self.d.module_reserved
-        names = _local_names([n for n, _ in fn.params], facts_of(self.p, fn.body))
+        names = _local_names([n for n, _ in fn.params], self.a.facts(fn.body))
         taken = _Taken(reserved, self.g.visible())
         locals_ = _assign(names, reserved, taken)
-        floats = per_program(self.p, ("float literals",), lambda: FloatTexts(_float_literal))
+        floats = self.a.get(("float literals",), lambda: FloatTexts(_float_literal))
         body = _BodyWriter(self.d, self.g, locals_, self.w, taken, floats)
         params = ", ".join(f"{self.type(t)} {locals_[n]}" for n, t in fn.params)
         self.w.line()
@@ -985,8 +986,9 @@ class _GlslWriter:
 # Entry points
 
 
-def emit_glsl(program: ir.Program, entry: str, profile: str) -> Emitted:
-    """GLSL for one entry point of `program` under `profile` (`glsl330`, `glsl450`, `gles300`).
+def emit_glsl(program: ir.Program, entry: str, profile: str, analyses: Analyses | None = None) -> Emitted:
+    """GLSL for one entry point of `program` under `profile` (`glsl330`, `glsl450`, `gles300`);
+    `analyses`: the compile's shared analyses (see `common.Analyses`), or None for fresh ones.
 
     Raises `ShaderkitError` (`E090`) for a compute entry on a profile without compute shaders.
     """
@@ -1004,14 +1006,14 @@ def emit_glsl(program: ir.Program, entry: str, profile: str) -> Emitted:
                 )
             ]
         )
-    return _GlslWriter(program, ep, d).emit()
+    return _GlslWriter(program, ep, d, analyses_for(program, analyses)).emit()
 
 
-def emit_glsl_all(program: ir.Program, profile: str) -> dict[str, Emitted]:
+def emit_glsl_all(program: ir.Program, profile: str, analyses: Analyses | None = None) -> dict[str, Emitted]:
     """Every entry point the profile can compile, by entry name (compute skipped where absent)."""
-    d = dialect(profile)
+    d, analyses = dialect(profile), analyses_for(program, analyses)
     return {
-        e.name: emit_glsl(program, e.name, profile)
+        e.name: emit_glsl(program, e.name, profile, analyses)
         for e in program.entry_points
         if e.stage is not ir.Stage.COMPUTE or d.profile.compute
     }

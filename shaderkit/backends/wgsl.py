@@ -28,7 +28,7 @@ from functools import cache
 from pathlib import Path
 from typing import Any, NamedTuple
 
-from shaderkit.backends.common import Emitted, FloatTexts, Writer, facts_of, shortest_float32
+from shaderkit.backends.common import Analyses, Emitted, FloatTexts, Writer, analyses_for, shortest_float32
 from shaderkit.diagnostics import NO_SPAN, Span
 from shaderkit.ir.layout import wgsl_align_size
 from shaderkit.ir.nodes import (
@@ -364,8 +364,9 @@ def _analyze(body: list[Stmt], params: list[str], facts: BodyFacts) -> _Scopes:
 
 
 class _Module:
-    def __init__(self, program: Program) -> None:
+    def __init__(self, program: Program, analyses: Analyses) -> None:
         self.p = program
+        self.a = analyses
         self.table = _table()
         self.names = _Names()
         self.struct_names: dict[str, str] = {}
@@ -809,7 +810,7 @@ class _FnWriter:
         self.body = body
         self.return_type = return_type
         self.w = Writer()
-        facts = facts_of(mod.p, body)
+        facts = mod.a.facts(body)
         self.scopes = _analyze(body, [p[0] for p in params], facts)
         self.names = _Names(mod.names.taken)
         self.params: list[tuple[str, str, Type, Span]] = []  # (wgsl param, local, type, span)
@@ -1407,9 +1408,10 @@ _EXPR_WRITERS: dict[type, Callable[[_FnWriter, Any], _E]] = {
 }
 
 
-def emit_wgsl(program: Program) -> Emitted:
-    """One WGSL module with every entry point of `program`, with a per-line source map."""
-    return _Module(program).emit()
+def emit_wgsl(program: Program, analyses: Analyses | None = None) -> Emitted:
+    """One WGSL module with every entry point of `program`, with a per-line source map;
+    `analyses`: the compile's shared analyses (see `common.Analyses`), or None for fresh ones."""
+    return _Module(program, analyses_for(program, analyses)).emit()
 
 
 def wgsl_interface_names(program: Program) -> dict[str, dict[str, str]]:
@@ -1418,7 +1420,7 @@ def wgsl_interface_names(program: Program) -> dict[str, dict[str, str]]:
     They equal the IR's names unless one collides with a WGSL keyword or reserved word
     (`type` -> `type_`); reflection should read them from here rather than assume.
     """
-    m = _Module(program)
+    m = _Module(program, Analyses(program))
     return {
         "entries": dict(m.entries),
         "bodies": dict(m.bodies),

@@ -21,7 +21,7 @@ from pathlib import Path
 from shaderkit.api import load
 from shaderkit.check.checker import OptionDecl
 from shaderkit.compiler import option_decls
-from shaderkit.emit import Output, emit_target
+from shaderkit.emit import Analyses, Output, emit_target
 from shaderkit.files import write_atomically
 from shaderkit.ir.nodes import Program
 
@@ -39,6 +39,7 @@ class CompiledEffect:
     program: Program
     option_decls: dict[str, OptionDecl]
     _outputs: dict[str, list[Output]] = field(default_factory=dict)
+    _analyses: Analyses | None = None  # shared by this variant's targets, made on first use
 
     @property
     def name(self) -> str:
@@ -50,7 +51,9 @@ class CompiledEffect:
 
     def outputs(self, target: str) -> list[Output]:
         if target not in self._outputs:
-            self._outputs[target] = emit_target(self.program, target)
+            if self._analyses is None:
+                self._analyses = Analyses(self.program)
+            self._outputs[target] = emit_target(self.program, target, self._analyses)
         return self._outputs[target]
 
 
