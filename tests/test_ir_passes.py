@@ -79,3 +79,29 @@ def _type_classes() -> set[type]:
     return {c for _, c in inspect.getmembers(types, inspect.isclass)} | {
         c for _, c in inspect.getmembers(shaderkit.diagnostics, inspect.isclass)
     }
+
+
+def test_uniformity_of_expressions() -> None:
+    from shaderkit.ir.passes.uniformity import Uniformity, converge
+    from shaderkit.ir.types import FLOAT
+
+    u = ir.UniformRef("params", FLOAT)
+    lane = ir.StageInput("uv", FLOAT)
+    x, y = ir.Local("x", FLOAT), ir.Local("y", FLOAT)
+    masked = {"plain": False, "takes_mask": True}.get
+    a = Uniformity({"y"}, masked)
+    assert a.uniform(ir.Binary(ir.BinaryOp.ADD, u, x, FLOAT))
+    assert not a.uniform(ir.Binary(ir.BinaryOp.ADD, u, y, FLOAT))
+    assert not a.uniform(lane)
+    assert a.uniform(ir.Call("plain", (x,), FLOAT)) and not a.uniform(ir.Call("takes_mask", (x,), FLOAT))
+    assert not a.uniform(ir.Call("unknown", (x,), FLOAT))
+    # the fixpoint: each walk finds one more per-lane local until nothing is added
+    chain = ["a", "b", "c"]
+    rounds: list[set[str]] = []
+
+    def walk(nonuniform: set[str]) -> tuple[int, set[str]]:
+        rounds.append(set(nonuniform))
+        grown = {chain[i + 1] for i, n in enumerate(chain[:-1]) if n in nonuniform}
+        return len(rounds), {"a"} | grown
+
+    assert converge(walk) == 4 and rounds[-1] == {"a", "b", "c"}

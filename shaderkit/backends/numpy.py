@@ -25,6 +25,7 @@ from shaderkit.backends.common import Emitted, Writer
 from shaderkit.diagnostics import Diagnostic, ShaderkitError, Span
 from shaderkit.ir import nodes as ir
 from shaderkit.ir.passes import LoopTables, Table, optimise
+from shaderkit.ir.passes.uniformity import Uniformity, converge
 from shaderkit.ir.types import (
     Kind,
     Matrix,
@@ -37,7 +38,7 @@ from shaderkit.ir.types import (
     array_shape,
     component_kind,
 )
-from shaderkit.ir.walk import body_expressions, children, expressions, statement_expressions, statements
+from shaderkit.ir.walk import body_expressions, expressions, statement_expressions, statements
 from shaderkit.passes import tree_pass
 from shaderkit.targets import load_table
 
@@ -397,14 +398,12 @@ loops run while any lane is active, and `return` stores into `_ret` for the retu
 
     # functions --------------------------------------------------------------------------------
     def _run_function(self, fw_args: dict[str, Any]) -> _FunctionWriter:
-        nonuniform: set[str] = set()
-        for _ in range(64):
+        def walk(nonuniform: set[str]) -> tuple[_FunctionWriter, set[str]]:
             fw = _FunctionWriter(self, nonuniform=nonuniform, **fw_args)
             fw.run()
-            if fw.found_nonuniform <= nonuniform:
-                return fw
-            nonuniform = nonuniform | fw.found_nonuniform
-        raise _Emit("uniformity analysis did not converge")  # pragma: no cover - monotone
+            return fw, fw.found_nonuniform
+
+        return converge(walk)  # the uniformity analysis (shaderkit.ir.passes.uniformity)
 
     def emit_helper(self, f: ir.Function) -> None:
         info = self.fn_info[f.name]
@@ -657,7 +656,7 @@ class _FunctionWriter:
         self.uses_mask_param = False
         self.need_done = False
         self.need_ret = False
-        self.uniform_memo: dict[int, bool] = {}
+        self.uniformity = Uniformity(nonuniform, self._masked)
         self.depth_stack: list[int] = []
         self.can_hoist = True  # False while writing a Python `while` header (evaluated per iteration)
         # names
@@ -766,24 +765,12 @@ class _FunctionWriter:
     # ------------------------------------------------------------------ uniformity
     def uniform(self, e: Any) -> bool:
         """True if `e` has the same value in every lane (and so a lead of () or (1,))."""
-        key = id(e)
-        got = self.uniform_memo.get(key)
-        if got is not None:
-            return got
-        if isinstance(e, (ir.Literal, ir.UniformRef, ir.TextureRef)):
-            r = True
-        elif isinstance(e, ir.StageInput):
-            r = False
-        elif isinstance(e, ir.Local):
-            r = e.name not in self.nonuniform
-        elif isinstance(e, ir.Call):
-            info = self.m.fn_info.get(e.function)
-            r = info is not None and not info.takes_mask and all(self.uniform(a) for a in e.args)
-        else:
-            kids = children(e)
-            r = all(self.uniform(c) for c in kids)
-        self.uniform_memo[key] = r
-        return r
+        return self.uniformity.uniform(e)
+
+    def _masked(self, function: str) -> bool | None:
+        """Whether helper `function` takes a lane mask (None: not a helper written yet)."""
+        info = self.m.fn_info.get(function)
+        return None if info is None else info.takes_mask
 
     def mark_nonuniform(self, name: str) -> None:
         """Local `name` (IR name) may differ between lanes."""
