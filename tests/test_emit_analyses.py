@@ -10,7 +10,8 @@ import pytest
 
 import shaderkit
 from shaderkit.backends.common import Analyses, FloatTexts
-from shaderkit.backends.glsl import _assign, _fresh, _Taken
+from shaderkit.backends.glsl import glsl_identifier
+from shaderkit.backends.namer import NamePolicy, Namer, suffix_number, suffix_underscores
 from shaderkit.ir import nodes as ir
 from shaderkit.ir.types import INT, Kind, StructType, Type, Vector, kind_of
 from shaderkit.ir.walk import body_expressions, body_facts, expressions, lvalue_root, statement_expressions, statements
@@ -116,20 +117,32 @@ def test_float_texts_spell_each_bit_pattern_once():
     assert [repr(v) for v in calls] == ["0.0", "1.0", "-0.0"]  # -0.0 == 0.0, yet spelled apart
 
 
-def test_glsl_taken_names_layer_over_the_reserved_words():
-    """`_Taken` answers as the union of the reserved words and the claimed names used to, and
-    renames as it did: a reserved or taken name gets a suffix, the reserved set is not grown."""
+def test_glsl_names_layer_over_the_reserved_words():
+    """A `Namer` answers as the union of the reserved words and the claimed names, and renames
+    as GLSL's copied-set allocator did: a reserved or taken name gets a suffix, the reserved
+    set is not grown."""
     reserved = frozenset({"texture", "x_1"})
-    taken = _Taken(reserved, ["x"])
+    taken = Namer(NamePolicy(reserved, lambda n: glsl_identifier(n, reserved), suffix_number), ["x"])
     assert "texture" in taken and "x" in taken and "y" not in taken
-    assert _assign(["texture", "x", "y", "y_"], reserved, taken) == {
+    assert taken.claim_all(["texture", "x", "y", "y_"]) == {
         "texture": "texture_",
         "x": "x_2",  # x_1 is reserved
         "y": "y",
         "y_": "y_",
     }
-    assert _fresh("y", taken) == "y_1"
+    assert taken.fresh("y") == "y_1"
     assert reserved == {"texture", "x_1"} and taken.names == {"x", "texture_", "x_2", "y", "y_", "y_1"}
+
+
+def test_wgsl_and_python_names_are_suffixed_with_underscores():
+    policy = NamePolicy(frozenset({"loop"}), lambda n: "u" + n if n.startswith("__") else n, suffix_underscores)
+    names = Namer(policy, ["a"])
+    # a free legal name keeps its spelling even when listed after one that must change
+    assert list(names.claim_all(["loop", "loop_", "a", "__x"]).items()) == [
+        ("loop", "loop__"), ("loop_", "loop_"), ("a", "a_"), ("__x", "u__x"),
+    ]  # fmt: skip
+    child = names.child()
+    assert child.fresh("b") == "b" and "b" not in names  # a nested scope takes on its own
 
 
 def test_one_compiles_analyses_are_an_explicit_object_not_stashed_on_the_program():

@@ -16,6 +16,7 @@ from enum import Enum
 from functools import cache, cached_property
 
 from shaderkit.backends.common import Analyses, Emitted, FloatTexts, Writer, analyses_for, shortest_float32
+from shaderkit.backends.namer import NamePolicy, Namer, suffix_number
 from shaderkit.diagnostics import Diagnostic, ShaderkitError, Span
 from shaderkit.ir import nodes as ir
 from shaderkit.ir.layout import layout
@@ -77,6 +78,8 @@ class Dialect:
     field_words: frozenset[str]
     module_reserved: frozenset[str]  # keywords | functions: what no user name may be
     field_reserved: frozenset[str]  # keywords | field_words: what no struct field may be
+    module_names: NamePolicy  # globals and locals: over module_reserved
+    field_names: NamePolicy  # struct and block members: over field_reserved
 
     @cached_property  # (part of every key of the shared text)
     def body_key(self) -> tuple[int, ...]:
@@ -138,7 +141,13 @@ def _shared_tables() -> dict[str, object]:
         field_words=field_words,
         module_reserved=keywords | functions,
         field_reserved=keywords | field_words,
+        module_names=_policy(keywords | functions),
+        field_names=_policy(keywords | field_words),
     )
+
+
+def _policy(reserved: frozenset[str]) -> NamePolicy:
+    return NamePolicy(reserved, lambda n: glsl_identifier(n, reserved), suffix_number)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -169,59 +178,6 @@ def glsl_name(name: str, *, member: bool = False) -> str:
     with `member=True` a uniform-block member."""
     d = dialect("glsl450")
     return glsl_identifier(name, d.field_reserved if member else d.module_reserved)
-
-
-class _Taken:
-    """The names in use in one scope: the names claimed on top of a dialect's reserved words,
-    which stay one shared frozenset (~450 words): copying them into each scope's set was
-    ~9,000 set inserts a compile, 1M of the emitters' 17M instructions."""
-
-    __slots__ = ("reserved", "names")
-
-    def __init__(self, reserved: frozenset[str], names: Iterable[str] = ()) -> None:
-        self.reserved = reserved
-        self.names = set(names)
-
-    def __contains__(self, name: str) -> bool:
-        return name in self.names or name in self.reserved
-
-    def add(self, name: str) -> None:
-        self.names.add(name)
-
-
-def _fresh(base: str, taken: _Taken) -> str:
-    cand, i = base, 1
-    while cand in taken:
-        cand = f"{base}{i}" if base.endswith("_") else f"{base}_{i}"
-        i += 1
-    taken.add(cand)
-    return cand
-
-
-def _assign_keyed(
-    wanted: Iterable[tuple[str, str]], reserved: Collection[str], taken: _Taken
-) -> dict[str, str]:
-    """Deterministic, distinct GLSL names for `(key, user name)` pairs, none in `taken` (which
-    grows). Names already legal and free are placed first, so a renamed one never steals a
-    user's spelling; a second key wanting a taken name is suffixed."""
-    order = dict(wanted)
-    out: dict[str, str] = {}
-    for key, n in order.items():
-        if n not in taken and glsl_identifier(n, reserved) == n:
-            out[key] = n
-            taken.add(n)
-    if len(out) == len(order):  # (the usual case) every name kept: `out` is in `wanted`'s order
-        return out
-    for key, n in order.items():
-        if key not in out:
-            out[key] = _fresh(glsl_identifier(n, reserved), taken)
-    return {key: out[key] for key in order}
-
-
-def _assign(names: Iterable[str], reserved: Collection[str], taken: _Taken) -> dict[str, str]:
-    """`_assign_keyed` where each name is its own key (IR names unique in their scope)."""
-    names = list(names)
-    return _assign_keyed(zip(names, names, strict=True), reserved, taken)  # (C, not a generator)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -349,10 +305,9 @@ class _Globals:
 def _name_globals(
     d: Dialect, program: ir.Program, entry: ir.EntryPoint, reach: _Reach, wrapper: dict[str, str]
 ) -> _Globals:
-    module_reserved = d.module_reserved
     helpers = dict(d.helpers)
     io_fixed = dict(wrapper)  # generated interface names (out_color, out_data, OutData)
-    taken = _Taken(module_reserved, [*helpers.values(), *io_fixed.values()])
+    taken = Namer(d.module_names, [*helpers.values(), *io_fixed.values()])
 
     # The stage interface names follow the user's fields and resources (engines bind by them).
     io_user: list[tuple[str, str]] = []
@@ -372,17 +327,16 @@ def _name_globals(
         + [(f"instance:{b.name}", b.instance) for b in blocks]
         + [(f"texture:{t.name}", t.name) for t in textures]
     )
-    named = _assign_keyed(io_user + resource_names, module_reserved, taken)
+    named = taken.claim_keyed(io_user + resource_names)
     io = io_fixed | {k: named[k] for k, _ in io_user}
     res = {k: named[k] for k, _ in resource_names}
 
-    structs = _assign([s.name for s in reach.structs], module_reserved, taken)
-    functions = _assign([*entry.functions, entry.name], module_reserved, taken)
+    structs = taken.claim_all([s.name for s in reach.structs])
+    functions = taken.claim_all([*entry.functions, entry.name])
 
-    field_reserved = d.field_reserved
     field_maps: dict[str, dict[str, str]] = {}
     for s in [*reach.structs, *(b.type for b in blocks)]:
-        field_maps[s.name] = _assign([f.name for f in s.fields], field_reserved, _Taken(field_reserved))
+        field_maps[s.name] = Namer(d.field_names).claim_all([f.name for f in s.fields])
     return _Globals(
         structs=structs,
         fields=field_maps,
@@ -453,7 +407,7 @@ class _BodyWriter:
     """Writes one function's statements and expressions with a fixed local-name map."""
 
     def __init__(
-        self, d: Dialect, g: _Globals, locals_: dict[str, str], w: Writer, taken: _Taken, floats: FloatTexts
+        self, d: Dialect, g: _Globals, locals_: dict[str, str], w: Writer, taken: Namer, floats: FloatTexts
     ):
         self.d = d
         self.g = g
@@ -683,7 +637,7 @@ class _BodyWriter:
         stop = self.text(s.stop)
         if not self.stable(s.stop, s.body):
             # Python evaluates range()'s bound once; GLSL re-tests the condition every pass.
-            bound = _fresh(f"{var}_end", self.taken)
+            bound = self.taken.fresh(f"{var}_end")
             self.w.line(f"int {bound} = {stop};", sp)
             stop = bound
         cmp, step = ("<", f"+= {s.step}") if s.step > 0 else (">", f"-= {-s.step}")
@@ -906,10 +860,9 @@ class _GlslWriter:
     def _write_function(self, fn: _Fn) -> None:
         # A local must not hide a module-level name the body may use, nor a GLSL built-in
         # function (the writer itself calls some the user never wrote: `clamp` for `saturate`).
-        reserved = self.d.module_reserved
         names = _local_names([n for n, _ in fn.params], self.a.facts(fn.body))
-        taken = _Taken(reserved, self.g.visible())
-        locals_ = _assign(names, reserved, taken)
+        taken = Namer(self.d.module_names, self.g.visible())
+        locals_ = taken.claim_all(names)
         floats = self.a.get(("float literals",), lambda: FloatTexts(_float_literal))
         body = _BodyWriter(self.d, self.g, locals_, self.w, taken, floats)
         params = ", ".join(f"{self.type(t)} {locals_[n]}" for n, t in fn.params)
@@ -920,7 +873,7 @@ class _GlslWriter:
 
     def main(self) -> None:
         stage, e, w, g = self.e.stage, self.e, self.w, self.g
-        taken = _Taken(self.d.module_reserved, g.all())
+        taken = Namer(self.d.module_names, g.all())
         entry_fn = g.functions[e.name]
         arg = self.stage_input()
         call = f"{entry_fn}({arg})" if arg is not None else f"{entry_fn}()"
@@ -932,7 +885,7 @@ class _GlslWriter:
         elif stage is ir.Stage.VERTEX:
             ret = e.return_type
             if isinstance(ret, StructType):
-                out = _fresh("result", taken)
+                out = taken.fresh("result")
                 w.line(f"{self.type(ret)} {out} = {call};")
                 fmap = g.fields[ret.name]
                 for f in ret.fields:
@@ -951,7 +904,7 @@ class _GlslWriter:
             else:
                 w.line(f"{call};")
         else:
-            size, gid = _fresh("size", taken), _fresh("gid", taken)
+            size, gid = taken.fresh("size"), taken.fresh("gid")
             w.line(f"uvec3 {size} = gl_NumWorkGroups * gl_WorkGroupSize;")
             w.line(f"uvec3 {gid} = gl_GlobalInvocationID;")
             index = f"{gid}.x + {gid}.y * {size}.x + {gid}.z * {size}.x * {size}.y"

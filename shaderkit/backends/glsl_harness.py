@@ -16,8 +16,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from shaderkit.backends.common import Emitted
-from shaderkit.backends.glsl import _fresh, _GlslWriter, dialect
+from shaderkit.backends.common import Analyses, Emitted
+from shaderkit.backends.glsl import _GlslWriter, dialect
+from shaderkit.backends.namer import Namer
 from shaderkit.ir import nodes as ir
 from shaderkit.ir.types import Kind, Scalar, StructType, Vector
 
@@ -48,9 +49,9 @@ class FragmentHarness:
 
 class _FragmentWriter(_GlslWriter):
     def __init__(self, program: ir.Program, entry: ir.EntryPoint, explicit_position: bool):
-        super().__init__(program, entry, dialect(PROFILE))
+        super().__init__(program, entry, dialect(PROFILE), Analyses(program))
         self.explicit_position = explicit_position
-        taken = set(self.d.keywords | self.d.functions) | self.g.all()
+        taken = Namer(self.d.module_names, self.g.all())
         self.inputs: list[HarnessInput] = []
         t = entry.input.type if entry.input is not None else None
         for f in t.fields if isinstance(t, StructType) else ():
@@ -58,10 +59,10 @@ class _FragmentWriter(_GlslWriter):
                 continue
             assert isinstance(f.type, (Scalar, Vector)) and f.type.kind in _SAMPLER, f.type
             width = f.type.size if isinstance(f.type, Vector) else 1
-            self.inputs.append(HarnessInput(f.name, _fresh(f"sk_in_{f.name}", taken), f.type.kind, width))
+            self.inputs.append(HarnessInput(f.name, taken.fresh(f"sk_in_{f.name}"), f.type.kind, width))
         self.color = self.g.io["out_color"]
-        self.alive = _fresh("sk_alive", taken)
-        self.px = _fresh("sk_px", taken)
+        self.alive = taken.fresh("sk_alive")
+        self.px = taken.fresh("sk_px")
 
     def interface(self) -> None:
         w = self.w
@@ -109,7 +110,7 @@ def vertex_varyings(program: ir.Program, entry: str) -> tuple[list[tuple[str, st
     each Varyings field in order (`gl_Position` for the position builtin), the attribute names
     by field, and the uniform block names by block."""
     ep = program.entry(entry)
-    wr = _GlslWriter(program, ep, dialect(PROFILE))
+    wr = _GlslWriter(program, ep, dialect(PROFILE), Analyses(program))
     outs: list[tuple[str, str]] = []
     rt = ep.return_type
     for f in rt.fields if isinstance(rt, StructType) else ():
@@ -125,5 +126,5 @@ def vertex_varyings(program: ir.Program, entry: str) -> tuple[list[tuple[str, st
 
 def glsl_resource_names(program: ir.Program, entry: str) -> tuple[dict[str, str], dict[str, str]]:
     """GLSL block names by uniform block and sampler names by texture, for `entry`'s shader."""
-    wr = _GlslWriter(program, program.entry(entry), dialect(PROFILE))
+    wr = _GlslWriter(program, program.entry(entry), dialect(PROFILE), Analyses(program))
     return dict(wr.g.blocks), dict(wr.g.textures)

@@ -17,11 +17,13 @@ from __future__ import annotations
 import keyword
 import pprint
 from dataclasses import dataclass, replace
+from functools import cache
 from typing import Any
 
 import numpy as np
 
 from shaderkit.backends.common import Emitted, Writer
+from shaderkit.backends.namer import NamePolicy, Namer, suffix_underscores
 from shaderkit.diagnostics import Diagnostic, ShaderkitError, Span
 from shaderkit.ir import nodes as ir
 from shaderkit.ir.passes import LoopTables, Table, optimise
@@ -78,6 +80,13 @@ def _user_name(want: str) -> str:
     start with `_`, so a user name starting with `_` gets a `u` in front."""
     name = want if want.isidentifier() else "".join(c if c.isalnum() else "_" for c in want)
     return "u" + name if name.startswith("_") else name
+
+
+@cache
+def _names() -> NamePolicy:
+    """Python names: no keyword (`[reserved]` in targets/numpy.toml), user names kept apart
+    from the backend's own (`_user_name`), `_` appended until free."""
+    return NamePolicy(frozenset(load_table("numpy")["reserved"]["keywords"]), _user_name, suffix_underscores)
 
 
 def _rank(t: Type) -> int:
@@ -241,7 +250,7 @@ class _ModuleWriter:
         self.loops = loops  # which `for` loops fill or read a table of hoisted values
         self.t = load_table("numpy")
         self.w = Writer()
-        self.taken: set[str] = set(_MODULE_NAMES)
+        self.names = Namer(_names(), _MODULE_NAMES)
         self.struct_py: dict[str, str] = {}
         self.field_py: dict[str, dict[str, str]] = {}
         self.structs: dict[str, StructType] = {}
@@ -252,11 +261,7 @@ class _ModuleWriter:
 
     # names ------------------------------------------------------------------------------
     def module_name(self, want: str) -> str:
-        name = _user_name(want)
-        while name in self.taken or keyword.iskeyword(name):
-            name += "_"
-        self.taken.add(name)
-        return name
+        return self.names.claim(want)
 
     # entry --------------------------------------------------------------------------------
     def emit(self) -> Emitted:
@@ -660,7 +665,7 @@ class _FunctionWriter:
         self.depth_stack: list[int] = []
         self.can_hoist = True  # False while writing a Python `while` header (evaluated per iteration)
         # names
-        self.taken_now: set[str] = set(mod.taken)
+        self.names = mod.names.child()
         self.scopes: list[dict[str, str]] = [{}]
         self.decl_py: dict[int, str] = {}
         self.hoisted: dict[str, Type] = {}  # pyname -> type, zero-initialised at the top
@@ -689,18 +694,14 @@ class _FunctionWriter:
         raise _Emit(f"{self.name}: unknown local {name!r}")
 
     def _new_local(self, want: str) -> str:
-        py = _user_name(want)
-        while py in self.taken_now or keyword.iskeyword(py):
-            py += "_"
-        self.taken_now.add(py)
-        return py
+        return self.names.claim(want)
 
     def prepare_names(self) -> None:
         """Bind parameters; find locals that must live at function scope (declared twice with
         one type, or read where no declaration of them is in scope, e.g. after the block that
         declared them or before their declaration in a loop body): those are zero-initialised
         at the top and their declarations become assignments, so masked lanes keep values."""
-        self.taken_now = set(self.m.taken)
+        self.names = self.m.names.child()
         fn_scope: dict[str, str] = {}
         for pname, _ in self.params:
             fn_scope[pname] = self._new_local(pname)

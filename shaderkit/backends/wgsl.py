@@ -29,6 +29,7 @@ from pathlib import Path
 from typing import Any, NamedTuple
 
 from shaderkit.backends.common import Analyses, Emitted, FloatTexts, Writer, analyses_for, shortest_float32
+from shaderkit.backends.namer import NamePolicy, Namer, suffix_underscores
 from shaderkit.diagnostics import NO_SPAN, Span
 from shaderkit.ir.layout import wgsl_align_size
 from shaderkit.ir.nodes import (
@@ -128,7 +129,26 @@ def _taboo() -> frozenset[str]:
 
 def wgsl_name_is_free(name: str) -> bool:
     """True when `name` can be used as a WGSL variable or function name unchanged."""
-    return name not in _taboo() and not name.startswith("__") and name != "_"
+    return Namer(_module_names()).is_free(name)
+
+
+def _legalise(name: str) -> str:
+    """WGSL reserves a leading double underscore, and `_` alone is not a name."""
+    if name.startswith("__"):
+        return "u" + name
+    return "_v" if name == "_" else name
+
+
+@cache
+def _module_names() -> NamePolicy:
+    """Module-scope and local names: no keyword, reserved word, or predeclared name."""
+    return NamePolicy(_taboo(), _legalise, suffix_underscores)
+
+
+@cache
+def _field_names() -> NamePolicy:
+    """Struct members: only keywords and reserved words are out (members have their own scope)."""
+    return NamePolicy(_reserved(), _legalise, suffix_underscores)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -201,36 +221,6 @@ def _scalar_literal(value: bool | int | float, kind: Kind) -> str:
 
 # ---------------------------------------------------------------------------------------------
 # Names
-
-
-class _Names:
-    """Deterministic renaming: a name keeps its spelling unless taboo or taken, then gets `_`s."""
-
-    def __init__(self, taken: set[str] | None = None, taboo: frozenset[str] | None = None) -> None:
-        self.taken: set[str] = set(taken or ())
-        self.taboo = _taboo() if taboo is None else taboo
-
-    def claim(self, want: str) -> str:
-        name = want
-        if name.startswith("__"):
-            name = "u" + name  # WGSL reserves a leading double underscore
-        if name == "_":
-            name = "_v"
-        while name in self.taboo or name in self.taken:
-            name += "_"
-        self.taken.add(name)
-        return name
-
-    def claim_all(self, wanted: list[str]) -> dict[str, str]:
-        """Claim several names at once: the legal ones keep their spelling, the rest yield."""
-        out = {w: self.claim(w) for w in wanted if self.is_free(w)}
-        for w in wanted:
-            if w not in out:
-                out[w] = self.claim(w)
-        return out
-
-    def is_free(self, name: str) -> bool:
-        return name not in self.taboo and name not in self.taken and not name.startswith("__") and name != "_"
 
 
 # ---------------------------------------------------------------------------------------------
@@ -368,7 +358,7 @@ class _Module:
         self.p = program
         self.a = analyses
         self.table = _table()
-        self.names = _Names()
+        self.names = Namer(_module_names())
         self.struct_names: dict[str, str] = {}
         self.field_names: dict[tuple[str, str], str] = {}
         # uniform mat2 fields stored as two vec2 members (see targets/wgsl.toml)
@@ -415,7 +405,7 @@ class _Module:
             self.functions[f.name] = self.names.claim(f.name)
         split = self.table["capabilities"]["uniform_mat2_as_columns"]
         for s in self._all_structs():
-            names = _Names(taboo=_reserved())
+            names = Namer(_field_names())
             fields = names.claim_all([f.name for f in s.fields])
             for f in s.fields:
                 self.field_names[(s.name, f.name)] = fields[f.name]
@@ -695,7 +685,7 @@ class _Module:
     def _wrapper(self, e: EntryPoint) -> Emitted:
         w = Writer()
         name, body = self.entries[e.name], self.bodies[e.name]
-        local = _Names(self.names.taken)  # wrapper locals must not shadow what it calls
+        local = self.names.child()  # wrapper locals must not shadow what it calls
         args: list[str] = []
         params: list[str] = []
         if e.input is not None:
@@ -733,7 +723,7 @@ class _Module:
         w.line()
         return w.finish()
 
-    def _compute_wrapper(self, w: Writer, e: EntryPoint, local: _Names, params: list[str], call: str) -> None:
+    def _compute_wrapper(self, w: Writer, e: EntryPoint, local: Namer, params: list[str], call: str) -> None:
         sp = e.span
         x, y, z = e.workgroup_size
         uvec3 = self.type(Vector(Kind.UINT, 3))
@@ -812,7 +802,7 @@ class _FnWriter:
         self.w = Writer()
         facts = mod.a.facts(body)
         self.scopes = _analyze(body, [p[0] for p in params], facts)
-        self.names = _Names(mod.names.taken)
+        self.names = mod.names.child()
         self.params: list[tuple[str, str, Type, Span]] = []  # (wgsl param, local, type, span)
         self.local = self.names.claim_all(list(dict.fromkeys([p[0] for p in params] + facts.declared)))
         for name, t, span in params:

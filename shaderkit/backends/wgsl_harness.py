@@ -26,7 +26,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from shaderkit.backends.common import Emitted, Writer
+from shaderkit.backends.common import Analyses, Emitted, Writer
 from shaderkit.backends.wgsl import _Module
 from shaderkit.ir import nodes as ir
 from shaderkit.ir.types import Kind, Scalar, StructType, Vector
@@ -100,7 +100,7 @@ def emit_wgsl_harness(program: ir.Program, entry: str, explicit_position: bool =
     for adapters that can't render to `rgba32float` (wgpu's GL backend); the bits are the same.
     """
     ep = program.entry(entry)
-    m = _Module(program)
+    m = _Module(program, Analyses(program))
     module = m.emit()
     if ep.stage is ir.Stage.COMPUTE:
         from shaderkit.backends.wgsl import wgsl_type
