@@ -848,7 +848,7 @@ class _FnWriter:
         elif isinstance(s, Assign):
             self.assign(s.target, s.value, s.span)
         elif isinstance(s, If):
-            self.if_chain(s, "if")
+            self.if_chain(s)
         elif isinstance(s, ForRange):
             self.for_range(s)
         elif isinstance(s, While):
@@ -871,32 +871,19 @@ class _FnWriter:
         else:
             raise TypeError(f"unknown statement {s!r}")
 
-    def if_chain(self, s: If, keyword: str) -> None:
+    def if_chain(self, s: If) -> None:
+        """`if`, then `} else if c {` for each `elif` (one line, as elif reads), then `else`;
+        the closing lines carry the span of the last `if` of the chain."""
         w = self.w
-        w.line(f"{keyword} {self.expr(s.cond).text} {{", s.span)
-        w.indent()
-        self.block(s.then)
-        w.dedent()
-        if len(s.orelse) == 1 and isinstance(s.orelse[0], If):
-            self.if_chain_else(s.orelse[0])
-            return
-        if s.orelse:
-            w.line("} else {", s.span)
+        head = "if"
+        while True:
+            w.line(f"{head} {self.expr(s.cond).text} {{", s.span)
             w.indent()
-            self.block(s.orelse)
+            self.block(s.then)
             w.dedent()
-        w.line("}", s.span)
-
-    def if_chain_else(self, s: If) -> None:
-        # `} else if c {` continues the chain on one line, as elif reads
-        w = self.w
-        w.line(f"}} else if {self.expr(s.cond).text} {{", s.span)
-        w.indent()
-        self.block(s.then)
-        w.dedent()
-        if len(s.orelse) == 1 and isinstance(s.orelse[0], If):
-            self.if_chain_else(s.orelse[0])
-            return
+            if not (len(s.orelse) == 1 and isinstance(s.orelse[0], If)):
+                break
+            s, head = s.orelse[0], "} else if"
         if s.orelse:
             w.line("} else {", s.span)
             w.indent()
