@@ -62,6 +62,13 @@ class Writer:
         return Emitted("\n".join(self._lines) + "\n", list(self._spans))
 
 
+def parenthesise(text: str, prec: int, min_prec: int) -> str:
+    """The one precedence convention of every writer: a level is an int, higher binds tighter
+    (each target's levels are its grammar's, in its table or writer); an operand whose level is
+    below what its place needs (`min_prec`) is parenthesised."""
+    return text if prec >= min_prec else f"({text})"
+
+
 class FloatTexts:
     """One emission's float literal spellings by `spell`, each value spelled once: a body
     repeats a few values (0.0 and 1.0 above all), and spelling one takes a dozen calls."""

@@ -15,7 +15,15 @@ from dataclasses import dataclass, fields, is_dataclass
 from enum import Enum
 from functools import cache, cached_property
 
-from shaderkit.backends.common import Analyses, Emitted, FloatTexts, Writer, analyses_for, shortest_float32
+from shaderkit.backends.common import (
+    Analyses,
+    Emitted,
+    FloatTexts,
+    Writer,
+    analyses_for,
+    parenthesise,
+    shortest_float32,
+)
 from shaderkit.backends.namer import NamePolicy, Namer, suffix_number
 from shaderkit.diagnostics import Diagnostic, ShaderkitError, Span
 from shaderkit.ir import nodes as ir
@@ -38,7 +46,8 @@ __all__ = ["PROFILES", "emit_glsl", "emit_glsl_all", "glsl_identifier", "glsl_na
 
 PROFILES: tuple[str, ...] = tuple(load_table("glsl")["profiles"])  # glsl330, glsl450, gles300
 
-# Precedence levels the table's binary operators sit between (C's, higher binds tighter).
+# Precedence levels the table's binary operators sit between (C's; `common.parenthesise`: higher
+# binds tighter).
 PRIMARY = 17  # calls, constructors, `.field`, `.xyz`, `[i]`, names, positive literals
 UNARY = 16
 TERNARY = 4
@@ -454,7 +463,7 @@ class _BodyWriter:
     def operand(self, e: ir.Expr, min_prec: int) -> str:
         write = _EXPR_WRITERS.get(e.__class__) or by_class(_EXPR_WRITERS, e.__class__)  # (`expr`, inlined)
         s, p = write(self, e)
-        return f"({s})" if p < min_prec else s
+        return parenthesise(s, p, min_prec)
 
     def splat(self, e: ir.Expr, to: Type) -> str:
         """`e` widened to the vector type `to` when it is a scalar (for helpers and `mod`)."""

@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from shaderkit.backends.common import Emitted, Writer
+from shaderkit.backends.common import Emitted, Writer, parenthesise
 from shaderkit.backends.namer import NamePolicy, Namer, suffix_underscores
 from shaderkit.diagnostics import Diagnostic, ShaderkitError, Span
 from shaderkit.ir import nodes as ir
@@ -46,7 +46,7 @@ from shaderkit.targets import load_table
 
 __all__ = ["emit_numpy"]
 
-# Python precedence levels (higher binds tighter): comparisons, |, ^, &, shifts, + -, * / // % @,
+# Python precedence levels (`common.parenthesise`: higher binds tighter): comparisons, |, ^, &, shifts, + -, * / // % @,
 # unary - ~, **, and atoms (names, calls, subscripts).
 _P_CMP, _P_OR, _P_XOR, _P_AND, _P_SHIFT = 6, 7, 8, 9, 10
 _P_ADD, _P_MUL, _P_UNARY, _P_POW, _P_ATOM = 11, 12, 13, 14, 16
@@ -1336,8 +1336,7 @@ class _FunctionWriter:
 
     @staticmethod
     def wrap(tp: tuple[str, int], min_prec: int) -> str:
-        text, prec = tp
-        return text if prec >= min_prec else f"({text})"
+        return parenthesise(tp[0], tp[1], min_prec)
 
     def expr(self, e: Any, ctx: _Ctx, bare: bool = False) -> tuple[str, int]:
         """Python text for expression `e` and its precedence. `bare` allows a literal to be a

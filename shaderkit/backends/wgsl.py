@@ -28,7 +28,15 @@ from functools import cache
 from pathlib import Path
 from typing import Any, NamedTuple
 
-from shaderkit.backends.common import Analyses, Emitted, FloatTexts, Writer, analyses_for, shortest_float32
+from shaderkit.backends.common import (
+    Analyses,
+    Emitted,
+    FloatTexts,
+    Writer,
+    analyses_for,
+    parenthesise,
+    shortest_float32,
+)
 from shaderkit.backends.namer import NamePolicy, Namer, suffix_underscores
 from shaderkit.diagnostics import NO_SPAN, Span
 from shaderkit.ir.layout import wgsl_align_size
@@ -87,8 +95,8 @@ __all__ = ["emit_wgsl", "wgsl_interface_names", "wgsl_name_is_free", "wgsl_type"
 
 _LETTERS = "xyzw"
 
-# Precedence levels of the WGSL expression grammar, tightest first.
-P_PRIMARY, P_UNARY, P_MUL, P_ADD, P_SHIFT, P_REL, P_BIT, P_LOGIC = range(8)
+# Precedence levels of the WGSL expression grammar (`common.parenthesise`: higher binds tighter).
+P_LOGIC, P_BIT, P_REL, P_SHIFT, P_ADD, P_MUL, P_UNARY, P_PRIMARY = range(8)
 # A comparison with `<`/`>` inside an argument list can be read as a template list
 # (`vec2<bool>(a < b, c > d)` parses as `a<b, c>`), so those are parenthesised there.
 _ANGLE_OPS = frozenset({"<", "<=", ">", ">="})
@@ -233,8 +241,8 @@ class _E(NamedTuple):
     op: str = ""  # the top-level operator spelling, for chaining and template safety
 
 
-def _wrap(e: _E, max_prec: int) -> str:
-    return e.text if e.prec <= max_prec else f"({e.text})"
+def _wrap(e: _E, min_prec: int) -> str:
+    return parenthesise(e.text, e.prec, min_prec)
 
 
 def _arg(e: _E) -> str:
@@ -903,7 +911,7 @@ class _FnWriter:
         cmp = "<" if s.step > 0 else ">"
         step = f"{'+' if s.step > 0 else '-'}= {_int_text(abs(s.step), Kind.INT)}"
         start = self.expr(s.start).text
-        w.line(f"for (var {i}: i32 = {start}; {i} {cmp} {_wrap(stop, P_SHIFT - 1)}; {i} {step}) {{", s.span)
+        w.line(f"for (var {i}: i32 = {start}; {i} {cmp} {_wrap(stop, P_ADD)}; {i} {step}) {{", s.span)
         w.indent()
         self.block(s.body)
         w.dedent()
@@ -1180,8 +1188,8 @@ class _FnWriter:
                         _binary_text(
                             spelled,
                             "rel",
-                            _primary(f"{_wrap(left, 0)}[{c}]"),
-                            _primary(f"{_wrap(right, 0)}[{c}]"),
+                            _primary(f"{_wrap(left, P_PRIMARY)}[{c}]"),
+                            _primary(f"{_wrap(right, P_PRIMARY)}[{c}]"),
                         )
                     ],
                 )
@@ -1211,8 +1219,8 @@ class _FnWriter:
         spelled, cls = self.m.table["binary"][op.value]
         cols = []
         for c in range(t.size):
-            lc = _primary(f"{_wrap(left, 0)}[{c}]") if isinstance(lt, Matrix) else left
-            rc = _primary(f"{_wrap(right, 0)}[{c}]") if isinstance(rt, Matrix) else right
+            lc = _primary(f"{_wrap(left, P_PRIMARY)}[{c}]") if isinstance(lt, Matrix) else left
+            rc = _primary(f"{_wrap(right, P_PRIMARY)}[{c}]") if isinstance(rt, Matrix) else right
             cols.append(_binary_text(spelled, cls, lc, rc))
         return _call(self.m.type(t), cols)
 
@@ -1220,7 +1228,7 @@ class _FnWriter:
         c = self.expr(cond)
         if isinstance(ty, Matrix):  # WGSL select takes scalars and vectors only
             cols = [
-                self._select_text(_primary(f"{_wrap(f, 0)}[{i}]"), _primary(f"{_wrap(t, 0)}[{i}]"), c)
+                self._select_text(_primary(f"{_wrap(f, P_PRIMARY)}[{i}]"), _primary(f"{_wrap(t, P_PRIMARY)}[{i}]"), c)
                 for i in range(ty.size)
             ]
             return _call(self.m.type(ty), cols)
@@ -1228,7 +1236,7 @@ class _FnWriter:
             fields = []
             for fld in ty.fields:
                 name = self.m.field(ty, fld.name)
-                tf, ff = _primary(f"{_wrap(t, 0)}.{name}"), _primary(f"{_wrap(f, 0)}.{name}")
+                tf, ff = _primary(f"{_wrap(t, P_PRIMARY)}.{name}"), _primary(f"{_wrap(f, P_PRIMARY)}.{name}")
                 fields.append(self._select_struct_field(cond, tf, ff, fld.type))
             return _call(self.m.type(ty), fields)
         return self._select_text(f, t, c)
