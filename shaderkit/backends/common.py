@@ -12,10 +12,11 @@ from typing import TypeVar
 from shaderkit.diagnostics import Span
 from shaderkit.ir import nodes as ir
 from shaderkit.ir.scalars import f32
-from shaderkit.ir.walk import BodyFacts, body_facts
+from shaderkit.ir.walk import BodyFacts, body_facts, by_class
 
 _DOUBLE = struct.Struct("<d")
 _T = TypeVar("_T")
+_F = TypeVar("_F", bound=Callable)
 
 
 @dataclass
@@ -60,6 +61,21 @@ class Writer:
 
     def finish(self) -> Emitted:
         return Emitted("\n".join(self._lines) + "\n", list(self._spans))
+
+
+class ExprWriters(dict[type, _F]):
+    """The one expression-dispatch idiom of the writers: a table from IR node class to the
+    method that writes it, called as `TABLE[e.__class__](self, e, ...)` (one dict lookup per
+    node, where a chain of isinstance tests costs one call per case tried). A class not in
+    the table (a writer's own helper node's subclass, say) resolves along its bases once;
+    `default` answers a class with none (else TypeError)."""
+
+    def __init__(self, table: dict[type, _F], default: _F | None = None) -> None:
+        super().__init__(table)
+        self.default = default
+
+    def __missing__(self, cls: type) -> _F:
+        return by_class(self, cls, self.default)
 
 
 def parenthesise(text: str, prec: int, min_prec: int) -> str:

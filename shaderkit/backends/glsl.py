@@ -18,6 +18,7 @@ from functools import cache, cached_property
 from shaderkit.backends.common import (
     Analyses,
     Emitted,
+    ExprWriters,
     FloatTexts,
     Writer,
     analyses_for,
@@ -39,7 +40,7 @@ from shaderkit.ir.types import (
     Vector,
     kind_of,
 )
-from shaderkit.ir.walk import BodyFacts, by_class, statements
+from shaderkit.ir.walk import BodyFacts, statements
 from shaderkit.targets import load_table
 
 __all__ = ["PROFILES", "emit_glsl", "emit_glsl_all", "glsl_identifier", "glsl_name"]
@@ -457,12 +458,10 @@ class _BodyWriter:
     # -- expressions
 
     def text(self, e: ir.Expr) -> str:
-        write = _EXPR_WRITERS.get(e.__class__) or by_class(_EXPR_WRITERS, e.__class__)  # (`expr`, inlined)
-        return write(self, e)[0]
+        return _EXPR_WRITERS[e.__class__](self, e)[0]  # (`expr`, inlined)
 
     def operand(self, e: ir.Expr, min_prec: int) -> str:
-        write = _EXPR_WRITERS.get(e.__class__) or by_class(_EXPR_WRITERS, e.__class__)  # (`expr`, inlined)
-        s, p = write(self, e)
+        s, p = _EXPR_WRITERS[e.__class__](self, e)  # (`expr`, inlined)
         return parenthesise(s, p, min_prec)
 
     def splat(self, e: ir.Expr, to: Type) -> str:
@@ -474,8 +473,7 @@ class _BodyWriter:
     def expr(self, e: ir.Expr) -> tuple[str, int]:
         """`e`'s text and precedence, by the writer for its class (a table, not a chain of
         isinstance checks: this runs for every node of every function)."""
-        write = _EXPR_WRITERS.get(e.__class__) or by_class(_EXPR_WRITERS, e.__class__)
-        return write(self, e)
+        return _EXPR_WRITERS[e.__class__](self, e)
 
     def _leaf_local(self, e: ir.Local | ir.StageInput) -> tuple[str, int]:
         return self.locals[e.name], PRIMARY
@@ -672,7 +670,7 @@ class _BodyWriter:
 # The file
 
 
-_EXPR_WRITERS: dict[type, Callable[[_BodyWriter, ir.Expr], tuple[str, int]]] = {
+_EXPR_WRITERS: ExprWriters[Callable[[_BodyWriter, ir.Expr], tuple[str, int]]] = ExprWriters({
     ir.Literal: lambda w, e: _literal(e, w.floats),
     ir.Local: _BodyWriter._leaf_local,
     ir.StageInput: _BodyWriter._leaf_local,
@@ -688,7 +686,7 @@ _EXPR_WRITERS: dict[type, Callable[[_BodyWriter, ir.Expr], tuple[str, int]]] = {
     ir.BuiltinCall: _BodyWriter.builtin_call,
     ir.Construct: _BodyWriter.construct,
     ir.Convert: _BodyWriter.construct,
-}
+})
 
 
 @dataclass

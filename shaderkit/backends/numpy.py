@@ -16,13 +16,14 @@ from __future__ import annotations
 
 import keyword
 import pprint
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 from functools import cache
 from typing import Any
 
 import numpy as np
 
-from shaderkit.backends.common import Emitted, Writer, parenthesise
+from shaderkit.backends.common import Emitted, ExprWriters, Writer, parenthesise
 from shaderkit.backends.namer import NamePolicy, Namer, suffix_underscores
 from shaderkit.diagnostics import Diagnostic, ShaderkitError, Span
 from shaderkit.ir import nodes as ir
@@ -1357,60 +1358,57 @@ class _FunctionWriter:
         return text, prec
 
     def _expr(self, e: Any, ctx: _Ctx, bare: bool) -> tuple[str, int]:
-        if isinstance(e, ir.Literal):
-            text = self.literal_text(e, bare)
-            return text, (_P_UNARY if text.startswith("-") else _P_ATOM)
-        if isinstance(e, ir.Local):
-            return self.lookup(e.name), _P_ATOM
-        if isinstance(e, ir.UniformRef):
-            return self.m.uniform_py[e.block], _P_ATOM
-        if isinstance(e, ir.TextureRef):
-            return self.m.texture_py[e.name], _P_ATOM
-        if isinstance(e, ir.StageInput):
-            return self.lookup(e.name), _P_ATOM
-        if isinstance(e, ir.FieldAccess):
-            bt = e.base.type
-            if not isinstance(bt, StructType):
-                raise _Emit(f"field access on {bt}")
-            base = self.wrap(self.expr(e.base, ctx), _P_ATOM)
-            return f"{base}.{self.m.field_py[bt.name][e.field]}", _P_ATOM
-        if isinstance(e, ir.Swizzle):
-            b = e.base
-            if isinstance(b, ir.BuiltinCall) and b.name in self.t["texture"]["swizzle_fused"]:
-                letters = "".join(_RGBA[c] for c in e.components)
-                return self.builtin(b, ctx, extra=f'swizzle="{letters}"'), _P_ATOM
-            base = self.wrap(self.expr(b, ctx), _P_ATOM)
-            return f"{base}[..., {self.index_key(tuple(e.components))}]", _P_ATOM
-        if isinstance(e, ir.Index):
-            base = self.wrap(self.expr(e.base, ctx), _P_ATOM)
-            is_mat = isinstance(e.base.type, Matrix)
-            if isinstance(e.index, ir.Literal):
-                k = int(e.index.value)
-                return (f"{base}[..., {k}, :]" if is_mat else f"{base}[..., {k}]"), _P_ATOM
-            idx = self.expr_text(e.index, ctx)
-            return f"sk.{'column' if is_mat else 'component'}({base}, {idx})", _P_ATOM
-        if isinstance(e, ir.Unary):
-            return self.unary(e, ctx, bare)
-        if isinstance(e, ir.Binary):
-            return self.binary(e, ctx)
-        if isinstance(e, ir.Select):
-            cond = self.expr(e.cond, ctx)
-            a = self.expr_text(e.if_true, ctx)
-            b = self.expr_text(e.if_false, ctx)
-            if isinstance(e.type, StructType):
-                return f"sk.select({cond[0]}, {a}, {b})", _P_ATOM
-            r = _rank(e.type)  # the condition gets trailing axes to broadcast over components
-            c = self.wrap(cond, _P_ATOM) + ("[..., None]" if r == 1 else "[..., None, None]") if r else cond[0]
-            return f"np.where({c}, {a}, {b})", _P_ATOM
-        if isinstance(e, ir.Call):
-            return self.call(e, ctx), _P_ATOM
-        if isinstance(e, ir.BuiltinCall):
-            return self.builtin(e, ctx), _P_ATOM
-        if isinstance(e, ir.Construct):
-            return self.construct(e, ctx), _P_ATOM
-        if isinstance(e, ir.Convert):
-            return self.convert(e, ctx)
+        return _EXPR_WRITERS[e.__class__](self, e, ctx, bare)
+
+    def _unknown(self, e: Any, ctx: _Ctx, bare: bool) -> tuple[str, int]:
         raise _Emit(f"unknown expression {type(e).__name__}")
+
+    def _literal(self, e: ir.Literal, ctx: _Ctx, bare: bool) -> tuple[str, int]:
+        text = self.literal_text(e, bare)
+        return text, (_P_UNARY if text.startswith("-") else _P_ATOM)
+
+    def _local(self, e: ir.Local | ir.StageInput, ctx: _Ctx, bare: bool) -> tuple[str, int]:
+        return self.lookup(e.name), _P_ATOM
+
+    def _uniform(self, e: ir.UniformRef, ctx: _Ctx, bare: bool) -> tuple[str, int]:
+        return self.m.uniform_py[e.block], _P_ATOM
+
+    def _texture(self, e: ir.TextureRef, ctx: _Ctx, bare: bool) -> tuple[str, int]:
+        return self.m.texture_py[e.name], _P_ATOM
+
+    def _field(self, e: ir.FieldAccess, ctx: _Ctx, bare: bool) -> tuple[str, int]:
+        bt = e.base.type
+        if not isinstance(bt, StructType):
+            raise _Emit(f"field access on {bt}")
+        base = self.wrap(self.expr(e.base, ctx), _P_ATOM)
+        return f"{base}.{self.m.field_py[bt.name][e.field]}", _P_ATOM
+
+    def _swizzle(self, e: ir.Swizzle, ctx: _Ctx, bare: bool) -> tuple[str, int]:
+        b = e.base
+        if isinstance(b, ir.BuiltinCall) and b.name in self.t["texture"]["swizzle_fused"]:
+            letters = "".join(_RGBA[c] for c in e.components)
+            return self.builtin(b, ctx, extra=f'swizzle="{letters}"'), _P_ATOM
+        base = self.wrap(self.expr(b, ctx), _P_ATOM)
+        return f"{base}[..., {self.index_key(tuple(e.components))}]", _P_ATOM
+
+    def _index(self, e: ir.Index, ctx: _Ctx, bare: bool) -> tuple[str, int]:
+        base = self.wrap(self.expr(e.base, ctx), _P_ATOM)
+        is_mat = isinstance(e.base.type, Matrix)
+        if isinstance(e.index, ir.Literal):
+            k = int(e.index.value)
+            return (f"{base}[..., {k}, :]" if is_mat else f"{base}[..., {k}]"), _P_ATOM
+        idx = self.expr_text(e.index, ctx)
+        return f"sk.{'column' if is_mat else 'component'}({base}, {idx})", _P_ATOM
+
+    def _select(self, e: ir.Select, ctx: _Ctx, bare: bool) -> tuple[str, int]:
+        cond = self.expr(e.cond, ctx)
+        a = self.expr_text(e.if_true, ctx)
+        b = self.expr_text(e.if_false, ctx)
+        if isinstance(e.type, StructType):
+            return f"sk.select({cond[0]}, {a}, {b})", _P_ATOM
+        r = _rank(e.type)  # the condition gets trailing axes to broadcast over components
+        c = self.wrap(cond, _P_ATOM) + ("[..., None]" if r == 1 else "[..., None, None]") if r else cond[0]
+        return f"np.where({c}, {a}, {b})", _P_ATOM
 
     @staticmethod
     def index_key(comps: tuple[int, ...]) -> str:
@@ -1562,6 +1560,25 @@ class _FunctionWriter:
         if dst == "bool":
             return f"{self.wrap(x, _P_CMP + 1)} != 0", _P_CMP
         return f"{self.wrap(x, _P_ATOM)}.astype({self.t['dtypes'][dst]})", _P_ATOM
+
+
+_EXPR_WRITERS: ExprWriters[Callable[..., tuple[str, int]]] = ExprWriters({
+    ir.Literal: _FunctionWriter._literal,
+    ir.Local: _FunctionWriter._local,
+    ir.StageInput: _FunctionWriter._local,
+    ir.UniformRef: _FunctionWriter._uniform,
+    ir.TextureRef: _FunctionWriter._texture,
+    ir.FieldAccess: _FunctionWriter._field,
+    ir.Swizzle: _FunctionWriter._swizzle,
+    ir.Index: _FunctionWriter._index,
+    ir.Unary: _FunctionWriter.unary,
+    ir.Binary: lambda w, e, ctx, bare: w.binary(e, ctx),
+    ir.Select: _FunctionWriter._select,
+    ir.Call: lambda w, e, ctx, bare: (w.call(e, ctx), _P_ATOM),
+    ir.BuiltinCall: lambda w, e, ctx, bare: (w.builtin(e, ctx), _P_ATOM),
+    ir.Construct: lambda w, e, ctx, bare: (w.construct(e, ctx), _P_ATOM),
+    ir.Convert: lambda w, e, ctx, bare: w.convert(e, ctx),
+}, default=_FunctionWriter._unknown)  # fmt: skip
 
 
 def _tuple_items(names: list[str]) -> str:

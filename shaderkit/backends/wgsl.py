@@ -31,6 +31,7 @@ from typing import Any, NamedTuple
 from shaderkit.backends.common import (
     Analyses,
     Emitted,
+    ExprWriters,
     FloatTexts,
     Writer,
     analyses_for,
@@ -88,7 +89,7 @@ from shaderkit.ir.types import (
     VoidType,
     width,
 )
-from shaderkit.ir.walk import BodyFacts, by_class, expressions, lvalue_root, statements
+from shaderkit.ir.walk import BodyFacts, expressions, lvalue_root, statements
 from shaderkit.targets import load_table
 
 __all__ = ["emit_wgsl", "wgsl_interface_names", "wgsl_name_is_free", "wgsl_type"]
@@ -1025,8 +1026,7 @@ class _FnWriter:
     def expr(self, e: Expr) -> _E:
         """`e` as WGSL text, by the writer for its class (a table, not a chain of isinstance
         checks: this runs for every node of every function)."""
-        write = _EXPR_WRITERS.get(e.__class__) or by_class(_EXPR_WRITERS, e.__class__)
-        return write(self, e)
+        return _EXPR_WRITERS[e.__class__](self, e)
 
     def component_of(self, e: _ComponentOf) -> _E:
         return self.swizzle(Swizzle(e.base, (e.index,), Scalar(_kind(e.base.type))))
@@ -1372,7 +1372,7 @@ def _kind(t: Type) -> Kind:
 # ---------------------------------------------------------------------------------------------
 
 
-_EXPR_WRITERS: dict[type, Callable[[_FnWriter, Any], _E]] = {
+_EXPR_WRITERS: ExprWriters[Callable[[_FnWriter, Any], _E]] = ExprWriters({
     _ComponentOf: _FnWriter.component_of,
     Literal: _FnWriter.literal,
     Local: _FnWriter.local_ref,
@@ -1390,7 +1390,7 @@ _EXPR_WRITERS: dict[type, Callable[[_FnWriter, Any], _E]] = {
     BuiltinCall: _FnWriter.builtin,
     Construct: _FnWriter.construct,
     Convert: _FnWriter.convert,
-}
+})
 
 
 def emit_wgsl(program: Program, analyses: Analyses | None = None) -> Emitted:
