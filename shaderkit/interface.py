@@ -22,7 +22,7 @@ def _reserved(member: bool) -> dict[str, frozenset[str]]:
     """Words each language won't accept unchanged: as a module-level name, or as a struct member
     (a member may share a built-in function's name, a global may not)."""
     glsl = load_table("glsl")["reserved"]
-    wgsl = load_table("wgsl")["names"]
+    wgsl = load_table("wgsl")["reserved"]
     g = frozenset(glsl["keywords"]) | frozenset(glsl["fields"] if member else glsl["functions"])
     w = frozenset(wgsl["keywords"]) | frozenset(wgsl["reserved"])
     return {"GLSL": g, "WGSL": w if member else w | frozenset(wgsl["predeclared"])}

@@ -1458,7 +1458,7 @@ class _FunctionWriter:
         spec = spec or table.get(op.name)
         if spec is None:
             raise _Emit(f"operator {op.value} on {lt}")
-        sym, prec = spec[0], int(spec[1])
+        sym, prec = spec["op"], int(spec["prec"])
         # scalar op vector/matrix: give the (non-literal) scalar trailing axes to broadcast
         L = self.expand_scalar(L, lt, rt, left)
         R = self.expand_scalar(R, rt, lt, right)

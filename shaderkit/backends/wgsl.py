@@ -115,25 +115,26 @@ def _table() -> dict:
 
 @cache
 def _binary_spellings() -> dict[str, tuple[str, str, bool]]:
-    """The table's binary operators: IR spelling -> (WGSL spelling, precedence class, whether
+    """The table's binary operators: IR op name -> (WGSL spelling, precedence class, whether
     WGSL wants both operands of one shape)."""
     mixed = _table()["capabilities"]["mixed_scalar_vector"]
-    return {
-        op: (spelled, cls, spelled not in mixed or cls in ("shift", "bit", "logic", "rel"))
-        for op, (spelled, cls) in _table()["binary"].items()
-    }
+    out = {}
+    for op, entry in _table()["binary"].items():
+        spelled, cls = entry["op"], entry["class"]
+        out[op] = (spelled, cls, spelled not in mixed or cls in ("shift", "bit", "logic", "rel"))
+    return out
 
 
 @cache
 def _reserved() -> frozenset[str]:
-    names = _table()["names"]
+    names = _table()["reserved"]
     return frozenset(names["keywords"]) | frozenset(names["reserved"])
 
 
 @cache
 def _taboo() -> frozenset[str]:
     """Names a user variable or function must not take (reserved + what we emit)."""
-    return _reserved() | frozenset(_table()["names"]["predeclared"])
+    return _reserved() | frozenset(_table()["reserved"]["predeclared"])
 
 
 def wgsl_name_is_free(name: str) -> bool:
@@ -1110,7 +1111,7 @@ class _FnWriter:
                 return _E(f"{_wrap(operand, P_MUL)} * {_float_text(-1.0)}", P_MUL, "*")
             if isinstance(t, (Scalar, Vector)) and t.kind is Kind.UINT:  # nor unsigned negation
                 return _E(f"{m.zero(t)} - {_wrap(operand, P_MUL)}", P_ADD, "-")
-        spelled = self.m.table["unary"][e.op._value_]
+        spelled = self.m.table["unary"][e.op.name]
         inner = _wrap(operand, P_UNARY)
         if inner.startswith(spelled) and spelled == "-":
             inner = f"({inner})"  # `--x` would read as a decrement
@@ -1134,7 +1135,7 @@ class _FnWriter:
             special = self.matrix_arith(op, left, right, lt, rt, e.type)
             if special is not None:
                 return special
-        spelled, cls, equal_shapes = _binary_spellings()[op._value_]  # (`.value`: a Python property)
+        spelled, cls, equal_shapes = _binary_spellings()[op.name]
         if equal_shapes:  # splat a scalar next to a vector
             shape = lt if isinstance(lt, Vector) else rt
             left, right = self._fit(left, lt, shape), self._fit(right, rt, shape)
@@ -1216,7 +1217,8 @@ class _FnWriter:
             return _binary_text("*", "mul", left, recip)
         # Column by column: m + s, s - m, s / m, and component-wise m * n / m / n.
         assert isinstance(t, Matrix)
-        spelled, cls = self.m.table["binary"][op.value]
+        entry = self.m.table["binary"][op.name]
+        spelled, cls = entry["op"], entry["class"]
         cols = []
         for c in range(t.size):
             lc = _primary(f"{_wrap(left, P_PRIMARY)}[{c}]") if isinstance(lt, Matrix) else left
