@@ -386,7 +386,7 @@ def _float_literal(v: float) -> str:
 
 def _literal(lit: ir.Literal, spell_float: Callable[[float], str]) -> tuple[str, int]:
     k = kind_of(lit.type)
-    if k is _FLOAT:  # (the commonest, tested first and against a module name: see _CALL_OPS)
+    if k is Kind.FLOAT:
         s = spell_float(float(lit.value))
     elif k is Kind.BOOL:
         return ("true" if lit.value else "false"), PRIMARY
@@ -405,12 +405,8 @@ def _literal(lit: ir.Literal, spell_float: Callable[[float], str]) -> tuple[str,
 # ---------------------------------------------------------------------------------------------
 # Function bodies
 
-# What `binary` and `_literal` test every node against, as module names: 3.11 does not specialise
-# a load from a class, so each `ir.BinaryOp.POW` in a per-node test is a generic lookup (~5x a
-# global's).
+# The operators `binary` spells as calls (pow, the floor helpers) rather than from the table.
 _CALL_OPS = (ir.BinaryOp.FLOOR_DIV, ir.BinaryOp.FLOOR_MOD, ir.BinaryOp.POW)
-_MUL = ir.BinaryOp.MUL
-_FLOAT = Kind.FLOAT
 
 
 class _BodyWriter:
@@ -458,10 +454,10 @@ class _BodyWriter:
     # -- expressions
 
     def text(self, e: ir.Expr) -> str:
-        return _EXPR_WRITERS[e.__class__](self, e)[0]  # (`expr`, inlined)
+        return _EXPR_WRITERS[e.__class__](self, e)[0]
 
     def operand(self, e: ir.Expr, min_prec: int) -> str:
-        s, p = _EXPR_WRITERS[e.__class__](self, e)  # (`expr`, inlined)
+        s, p = _EXPR_WRITERS[e.__class__](self, e)
         return parenthesise(s, p, min_prec)
 
     def splat(self, e: ir.Expr, to: Type) -> str:
@@ -536,7 +532,7 @@ class _BodyWriter:
         x = self.operand(e.operand, UNARY)
         if e.op is ir.UnaryOp.NEG and x.startswith("-"):
             x = f"({x})"  # `--x` would be a decrement
-        return f"{self.d.unary[e.op._name_]}{x}", UNARY
+        return f"{self.d.unary[e.op.name]}{x}", UNARY
 
     def binary(self, e: ir.Binary) -> tuple[str, int]:
         op = e.op
@@ -552,15 +548,13 @@ class _BodyWriter:
             if kind is Kind.INT:
                 name = self.g.helpers["floor_div" if op is ir.BinaryOp.FLOOR_DIV else "floor_mod"]
                 return self.call(name, [self.splat(e.left, e.type), self.splat(e.right, e.type)]), PRIMARY
-        if op is _MUL and _is_matrix(e.left.type) and _is_matrix(e.right.type):
+        if op is ir.BinaryOp.MUL and _is_matrix(e.left.type) and _is_matrix(e.right.type):
             # `*` on two GLSL matrices is the matrix product; the IR's MUL is component-wise.
             return self.call("matrixCompMult", [self.text(e.left), self.text(e.right)]), PRIMARY
-        if isinstance(e.type, Vector) and op in ir.COMPARISONS:  # (hashing an Enum is a Python call)
-            fn = self.d.vector_compare[op._name_]
+        if isinstance(e.type, Vector) and op in ir.COMPARISONS:
+            fn = self.d.vector_compare[op.name]
             return self.call(fn, [self.text(e.left), self.text(e.right)]), PRIMARY
-        # `_name_`, not `.name`: the member's plain attribute, where `.name` is a Python-level
-        # property (two calls per operator); uint `//` and `%` are the plain operators
-        spelled, prec = self.d.binary[op._name_]
+        spelled, prec = self.d.binary[op.name]  # (uint `//` and `%` are the plain operators)
         left = self.operand(e.left, prec)
         right = self.operand(e.right, prec + 1)  # left-associative
         return f"{left} {spelled} {right}", prec
@@ -587,7 +581,7 @@ class _BodyWriter:
             return None
         if v.type != s.target.type or _key(v.left) != _key(s.target):  # (the structural key last)
             return None
-        spelled = self.d.binary[v.op._name_][0]
+        spelled = self.d.binary[v.op.name][0]
         return f"{self.text(s.target)} {spelled}= {self.text(v.right)};"
 
     # -- statements

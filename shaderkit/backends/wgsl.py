@@ -101,11 +101,9 @@ P_LOGIC, P_BIT, P_REL, P_SHIFT, P_ADD, P_MUL, P_UNARY, P_PRIMARY = range(8)
 # A comparison with `<`/`>` inside an argument list can be read as a template list
 # (`vec2<bool>(a < b, c > d)` parses as `a<b, c>`), so those are parenthesised there.
 _ANGLE_OPS = frozenset({"<", "<=", ">", ">="})
-# Operators `binary` writes its own way, as module tuples: 3.11 does not specialise a load from
-# a class, so each `BinaryOp.POW` in a per-node test is a generic lookup (~5x a global's cost).
+# Operators `binary` writes its own way: as calls (pow, the floor helpers), and vector equality.
 _CALL_OPS = (BinaryOp.FLOOR_DIV, BinaryOp.FLOOR_MOD, BinaryOp.POW)
 _EQUALITY_OPS = (BinaryOp.EQ, BinaryOp.NE)
-_FLOAT = Kind.FLOAT  # (the kind of most literals)
 
 
 @cache
@@ -166,7 +164,7 @@ def _field_names() -> NamePolicy:
 
 
 def _scalar_name(kind: Kind) -> str:
-    return _table()["types"][kind._value_]  # (`_value_`: `.value` is a Python-level property)
+    return _table()["types"][kind.value]
 
 
 def wgsl_type(t: Type, *, uniform: bool = False) -> str:
@@ -251,13 +249,8 @@ def _arg(e: _E) -> str:
     return f"({e.text})" if e.op in _ANGLE_OPS else e.text
 
 
-_new_tuple = tuple.__new__
-
-
 def _primary(text: str) -> _E:
-    # tuple.__new__, not _E(...): a NamedTuple's own __new__ is one more Python call, and
-    # about every other node of a body is written through here
-    return _new_tuple(_E, (text, P_PRIMARY, ""))
+    return _E(text, P_PRIMARY)
 
 
 def _call(fn: str, args: list[_E]) -> _E:
@@ -1035,7 +1028,7 @@ class _FnWriter:
     def literal(self, e: Literal) -> _E:
         assert isinstance(e.type, Scalar), "literals are scalars"
         kind = e.type.kind
-        text = self.m.float_text(float(e.value)) if kind is _FLOAT else _scalar_literal(e.value, kind)
+        text = self.m.float_text(float(e.value)) if kind is Kind.FLOAT else _scalar_literal(e.value, kind)
         return _E(text, P_UNARY if text.startswith("-") else P_PRIMARY)
 
     def local_ref(self, e: Local | StageInput) -> _E:
