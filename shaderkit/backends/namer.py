@@ -4,9 +4,10 @@ A `Namer` is the set of names in use in one scope, layered over a target's reser
 (data: `[reserved]` in `targets/<target>.toml`). A `NamePolicy` is what differs by target:
 
 - `reserved`: the words no user name may be (keywords, built-in functions, ...), one shared
-  frozenset the scopes look through, never copy (~450 words for GLSL: copying them into each
-  scope's set was ~9,000 set inserts a compile, 1M of the emitters' 17M instructions; measured
-  when `_Taken` was introduced, commit 1865d39's series);
+  frozenset the scopes look through, never copy. This layering is kept for its measure: ~450
+  words for GLSL, and copying them into each scope's set was ~9,000 set inserts a compile
+  (commit 1bcca47: emitters 17.29M -> 16.32M instructions, ~1.4% of a whole warm compile and
+  ~6% of the emitters'); it costs one extra set test per lookup;
 - `legalise`: a user name made legal before uniquing (GLSL: `gl_` and `__` escaped, `_`
   appended to a reserved word; WGSL: a leading `__` or a lone `_` escaped);
 - `suffix`: the `i`-th candidate for a base that is taken (GLSL `x_1`, WGSL and Python `x_`).
