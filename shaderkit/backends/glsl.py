@@ -15,7 +15,17 @@ from dataclasses import dataclass, fields, is_dataclass
 from enum import Enum
 from functools import cache, cached_property
 
-from shaderkit.backends.common import Emitted, FloatTexts, Writer, facts_of, per_program, shortest_float32
+from shaderkit.backends.common import (
+    Analyses,
+    Emitted,
+    ExprWriters,
+    FloatTexts,
+    Writer,
+    analyses_for,
+    parenthesise,
+    shortest_float32,
+)
+from shaderkit.backends.namer import NamePolicy, Namer, suffix_number
 from shaderkit.diagnostics import Diagnostic, ShaderkitError, Span
 from shaderkit.ir import nodes as ir
 from shaderkit.ir.layout import layout
@@ -30,14 +40,15 @@ from shaderkit.ir.types import (
     Vector,
     kind_of,
 )
-from shaderkit.ir.walk import BodyFacts, by_class, statements
+from shaderkit.ir.walk import BodyFacts, statements
 from shaderkit.targets import load_table
 
 __all__ = ["PROFILES", "emit_glsl", "emit_glsl_all", "glsl_identifier", "glsl_name"]
 
 PROFILES: tuple[str, ...] = tuple(load_table("glsl")["profiles"])  # glsl330, glsl450, gles300
 
-# Precedence levels the table's binary operators sit between (C's, higher binds tighter).
+# Precedence levels the table's binary operators sit between (C's; `common.parenthesise`: higher
+# binds tighter).
 PRIMARY = 17  # calls, constructors, `.field`, `.xyz`, `[i]`, names, positive literals
 UNARY = 16
 TERNARY = 4
@@ -77,6 +88,8 @@ class Dialect:
     field_words: frozenset[str]
     module_reserved: frozenset[str]  # keywords | functions: what no user name may be
     field_reserved: frozenset[str]  # keywords | field_words: what no struct field may be
+    module_names: NamePolicy  # globals and locals: over module_reserved
+    field_names: NamePolicy  # struct and block members: over field_reserved
 
     @cached_property  # (part of every key of the shared text)
     def body_key(self) -> tuple[int, ...]:
@@ -138,7 +151,13 @@ def _shared_tables() -> dict[str, object]:
         field_words=field_words,
         module_reserved=keywords | functions,
         field_reserved=keywords | field_words,
+        module_names=_policy(keywords | functions),
+        field_names=_policy(keywords | field_words),
     )
+
+
+def _policy(reserved: frozenset[str]) -> NamePolicy:
+    return NamePolicy(reserved, lambda n: glsl_identifier(n, reserved), suffix_number)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -169,59 +188,6 @@ def glsl_name(name: str, *, member: bool = False) -> str:
     with `member=True` a uniform-block member."""
     d = dialect("glsl450")
     return glsl_identifier(name, d.field_reserved if member else d.module_reserved)
-
-
-class _Taken:
-    """The names in use in one scope: the names claimed on top of a dialect's reserved words,
-    which stay one shared frozenset (~450 words): copying them into each scope's set was
-    ~9,000 set inserts a compile, 1M of the emitters' 17M instructions."""
-
-    __slots__ = ("reserved", "names")
-
-    def __init__(self, reserved: frozenset[str], names: Iterable[str] = ()) -> None:
-        self.reserved = reserved
-        self.names = set(names)
-
-    def __contains__(self, name: str) -> bool:
-        return name in self.names or name in self.reserved
-
-    def add(self, name: str) -> None:
-        self.names.add(name)
-
-
-def _fresh(base: str, taken: _Taken) -> str:
-    cand, i = base, 1
-    while cand in taken:
-        cand = f"{base}{i}" if base.endswith("_") else f"{base}_{i}"
-        i += 1
-    taken.add(cand)
-    return cand
-
-
-def _assign_keyed(
-    wanted: Iterable[tuple[str, str]], reserved: Collection[str], taken: _Taken
-) -> dict[str, str]:
-    """Deterministic, distinct GLSL names for `(key, user name)` pairs, none in `taken` (which
-    grows). Names already legal and free are placed first, so a renamed one never steals a
-    user's spelling; a second key wanting a taken name is suffixed."""
-    order = dict(wanted)
-    out: dict[str, str] = {}
-    for key, n in order.items():
-        if n not in taken and glsl_identifier(n, reserved) == n:
-            out[key] = n
-            taken.add(n)
-    if len(out) == len(order):  # (the usual case) every name kept: `out` is in `wanted`'s order
-        return out
-    for key, n in order.items():
-        if key not in out:
-            out[key] = _fresh(glsl_identifier(n, reserved), taken)
-    return {key: out[key] for key in order}
-
-
-def _assign(names: Iterable[str], reserved: Collection[str], taken: _Taken) -> dict[str, str]:
-    """`_assign_keyed` where each name is its own key (IR names unique in their scope)."""
-    names = list(names)
-    return _assign_keyed(zip(names, names, strict=True), reserved, taken)  # (C, not a generator)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -275,7 +241,7 @@ def _collect_struct(t: Type, seen: set[str], out: list[StructType]) -> None:
         out.append(t)  # after its field types: dependencies first
 
 
-def _reach(program: ir.Program, entry: ir.EntryPoint) -> _Reach:
+def _reach(program: ir.Program, entry: ir.EntryPoint, analyses: Analyses) -> _Reach:
     funcs = [program.function(n) for n in entry.functions]
     bodies = [f.body for f in funcs] + [entry.body]
     used: dict[str, StructType] = {}
@@ -297,7 +263,7 @@ def _reach(program: ir.Program, entry: ir.EntryPoint) -> _Reach:
         use(entry.input.type)
     use(entry.return_type)
     for body in bodies:
-        facts = facts_of(program, body)
+        facts = analyses.facts(body)
         for t in facts.structs:
             use(t)
         for op, t in facts.int_floor_ops:
@@ -349,10 +315,9 @@ class _Globals:
 def _name_globals(
     d: Dialect, program: ir.Program, entry: ir.EntryPoint, reach: _Reach, wrapper: dict[str, str]
 ) -> _Globals:
-    module_reserved = d.module_reserved
     helpers = dict(d.helpers)
     io_fixed = dict(wrapper)  # generated interface names (out_color, out_data, OutData)
-    taken = _Taken(module_reserved, [*helpers.values(), *io_fixed.values()])
+    taken = Namer(d.module_names, [*helpers.values(), *io_fixed.values()])
 
     # The stage interface names follow the user's fields and resources (engines bind by them).
     io_user: list[tuple[str, str]] = []
@@ -372,17 +337,16 @@ def _name_globals(
         + [(f"instance:{b.name}", b.instance) for b in blocks]
         + [(f"texture:{t.name}", t.name) for t in textures]
     )
-    named = _assign_keyed(io_user + resource_names, module_reserved, taken)
+    named = taken.claim_keyed(io_user + resource_names)
     io = io_fixed | {k: named[k] for k, _ in io_user}
     res = {k: named[k] for k, _ in resource_names}
 
-    structs = _assign([s.name for s in reach.structs], module_reserved, taken)
-    functions = _assign([*entry.functions, entry.name], module_reserved, taken)
+    structs = taken.claim_all([s.name for s in reach.structs])
+    functions = taken.claim_all([*entry.functions, entry.name])
 
-    field_reserved = d.field_reserved
     field_maps: dict[str, dict[str, str]] = {}
     for s in [*reach.structs, *(b.type for b in blocks)]:
-        field_maps[s.name] = _assign([f.name for f in s.fields], field_reserved, _Taken(field_reserved))
+        field_maps[s.name] = Namer(d.field_names).claim_all([f.name for f in s.fields])
     return _Globals(
         structs=structs,
         fields=field_maps,
@@ -422,7 +386,7 @@ def _float_literal(v: float) -> str:
 
 def _literal(lit: ir.Literal, spell_float: Callable[[float], str]) -> tuple[str, int]:
     k = kind_of(lit.type)
-    if k is _FLOAT:  # (the commonest, tested first and against a module name: see _CALL_OPS)
+    if k is Kind.FLOAT:
         s = spell_float(float(lit.value))
     elif k is Kind.BOOL:
         return ("true" if lit.value else "false"), PRIMARY
@@ -441,19 +405,15 @@ def _literal(lit: ir.Literal, spell_float: Callable[[float], str]) -> tuple[str,
 # ---------------------------------------------------------------------------------------------
 # Function bodies
 
-# What `binary` and `_literal` test every node against, as module names: 3.11 does not specialise
-# a load from a class, so each `ir.BinaryOp.POW` in a per-node test is a generic lookup (~5x a
-# global's).
+# The operators `binary` spells as calls (pow, the floor helpers) rather than from the table.
 _CALL_OPS = (ir.BinaryOp.FLOOR_DIV, ir.BinaryOp.FLOOR_MOD, ir.BinaryOp.POW)
-_MUL = ir.BinaryOp.MUL
-_FLOAT = Kind.FLOAT
 
 
 class _BodyWriter:
     """Writes one function's statements and expressions with a fixed local-name map."""
 
     def __init__(
-        self, d: Dialect, g: _Globals, locals_: dict[str, str], w: Writer, taken: _Taken, floats: FloatTexts
+        self, d: Dialect, g: _Globals, locals_: dict[str, str], w: Writer, taken: Namer, floats: FloatTexts
     ):
         self.d = d
         self.g = g
@@ -494,13 +454,11 @@ class _BodyWriter:
     # -- expressions
 
     def text(self, e: ir.Expr) -> str:
-        write = _EXPR_WRITERS.get(e.__class__) or by_class(_EXPR_WRITERS, e.__class__)  # (`expr`, inlined)
-        return write(self, e)[0]
+        return _EXPR_WRITERS[e.__class__](self, e)[0]
 
     def operand(self, e: ir.Expr, min_prec: int) -> str:
-        write = _EXPR_WRITERS.get(e.__class__) or by_class(_EXPR_WRITERS, e.__class__)  # (`expr`, inlined)
-        s, p = write(self, e)
-        return f"({s})" if p < min_prec else s
+        s, p = _EXPR_WRITERS[e.__class__](self, e)
+        return parenthesise(s, p, min_prec)
 
     def splat(self, e: ir.Expr, to: Type) -> str:
         """`e` widened to the vector type `to` when it is a scalar (for helpers and `mod`)."""
@@ -511,8 +469,7 @@ class _BodyWriter:
     def expr(self, e: ir.Expr) -> tuple[str, int]:
         """`e`'s text and precedence, by the writer for its class (a table, not a chain of
         isinstance checks: this runs for every node of every function)."""
-        write = _EXPR_WRITERS.get(e.__class__) or by_class(_EXPR_WRITERS, e.__class__)
-        return write(self, e)
+        return _EXPR_WRITERS[e.__class__](self, e)
 
     def _leaf_local(self, e: ir.Local | ir.StageInput) -> tuple[str, int]:
         return self.locals[e.name], PRIMARY
@@ -575,7 +532,7 @@ class _BodyWriter:
         x = self.operand(e.operand, UNARY)
         if e.op is ir.UnaryOp.NEG and x.startswith("-"):
             x = f"({x})"  # `--x` would be a decrement
-        return f"{self.d.unary[e.op._name_]}{x}", UNARY
+        return f"{self.d.unary[e.op.name]}{x}", UNARY
 
     def binary(self, e: ir.Binary) -> tuple[str, int]:
         op = e.op
@@ -591,15 +548,13 @@ class _BodyWriter:
             if kind is Kind.INT:
                 name = self.g.helpers["floor_div" if op is ir.BinaryOp.FLOOR_DIV else "floor_mod"]
                 return self.call(name, [self.splat(e.left, e.type), self.splat(e.right, e.type)]), PRIMARY
-        if op is _MUL and _is_matrix(e.left.type) and _is_matrix(e.right.type):
+        if op is ir.BinaryOp.MUL and _is_matrix(e.left.type) and _is_matrix(e.right.type):
             # `*` on two GLSL matrices is the matrix product; the IR's MUL is component-wise.
             return self.call("matrixCompMult", [self.text(e.left), self.text(e.right)]), PRIMARY
-        if isinstance(e.type, Vector) and op in ir.COMPARISONS:  # (hashing an Enum is a Python call)
-            fn = self.d.vector_compare[op._name_]
+        if isinstance(e.type, Vector) and op in ir.COMPARISONS:
+            fn = self.d.vector_compare[op.name]
             return self.call(fn, [self.text(e.left), self.text(e.right)]), PRIMARY
-        # `_name_`, not `.name`: the member's plain attribute, where `.name` is a Python-level
-        # property (two calls per operator); uint `//` and `%` are the plain operators
-        spelled, prec = self.d.binary[op._name_]
+        spelled, prec = self.d.binary[op.name]  # (uint `//` and `%` are the plain operators)
         left = self.operand(e.left, prec)
         right = self.operand(e.right, prec + 1)  # left-associative
         return f"{left} {spelled} {right}", prec
@@ -626,7 +581,7 @@ class _BodyWriter:
             return None
         if v.type != s.target.type or _key(v.left) != _key(s.target):  # (the structural key last)
             return None
-        spelled = self.d.binary[v.op._name_][0]
+        spelled = self.d.binary[v.op.name][0]
         return f"{self.text(s.target)} {spelled}= {self.text(v.right)};"
 
     # -- statements
@@ -683,7 +638,7 @@ class _BodyWriter:
         stop = self.text(s.stop)
         if not self.stable(s.stop, s.body):
             # Python evaluates range()'s bound once; GLSL re-tests the condition every pass.
-            bound = _fresh(f"{var}_end", self.taken)
+            bound = self.taken.fresh(f"{var}_end")
             self.w.line(f"int {bound} = {stop};", sp)
             stop = bound
         cmp, step = ("<", f"+= {s.step}") if s.step > 0 else (">", f"-= {-s.step}")
@@ -709,7 +664,7 @@ class _BodyWriter:
 # The file
 
 
-_EXPR_WRITERS: dict[type, Callable[[_BodyWriter, ir.Expr], tuple[str, int]]] = {
+_EXPR_WRITERS: ExprWriters[Callable[[_BodyWriter, ir.Expr], tuple[str, int]]] = ExprWriters({
     ir.Literal: lambda w, e: _literal(e, w.floats),
     ir.Local: _BodyWriter._leaf_local,
     ir.StageInput: _BodyWriter._leaf_local,
@@ -725,7 +680,7 @@ _EXPR_WRITERS: dict[type, Callable[[_BodyWriter, ir.Expr], tuple[str, int]]] = {
     ir.BuiltinCall: _BodyWriter.builtin_call,
     ir.Construct: _BodyWriter.construct,
     ir.Convert: _BodyWriter.construct,
-}
+})
 
 
 @dataclass
@@ -738,16 +693,17 @@ class _Fn:
 
 
 class _GlslWriter:
-    def __init__(self, program: ir.Program, entry: ir.EntryPoint, d: Dialect):
+    def __init__(self, program: ir.Program, entry: ir.EntryPoint, d: Dialect, analyses: Analyses):
         self.p = program
+        self.a = analyses
         self.e = entry
         self.d = d
-        self.reach = per_program(program, ("reach", entry.name), lambda: _reach(program, entry))
+        self.reach = analyses.get(("reach", entry.name), lambda: _reach(program, entry, analyses))
         wrapper = {"out_color": "out_color"} if entry.stage is ir.Stage.FRAGMENT else {}
         if entry.stage is ir.Stage.COMPUTE:
             wrapper = {"out_data": "out_data", "OutData": "OutData"}
-        self.g = per_program(program, ("globals", entry.name, d.body_key),
-                              lambda: _name_globals(d, program, entry, self.reach, wrapper))
+        self.g = analyses.get(("globals", entry.name, d.body_key),
+                            lambda: _name_globals(d, program, entry, self.reach, wrapper))
         self.w = Writer()
 
     def type(self, t: Type) -> str:
@@ -797,8 +753,8 @@ class _GlslWriter:
         prof = self.d.profile
         for name in self.e.uniforms:
             b = self.p.uniform_block(name)
-            offsets, _ = per_program(self.p, ("std140", b.name),
-                                      lambda b=b: layout([f.type for f in b.fields], "std140"))
+            offsets, _ = self.a.get(("std140", b.name),
+                                   lambda b=b: layout([f.type for f in b.fields], "std140"))
             if offsets != [f.std140_offset for f in b.fields]:
                 raise ValueError(f"uniform block {b.name}: IR std140 offsets disagree with GLSL's std140")
             qual = f"std140, set = 0, binding = {b.binding}" if prof.binding_layout else "std140"
@@ -888,7 +844,7 @@ class _GlslWriter:
     def shared(self, key: tuple, write: Callable[[], None]) -> None:
         """The lines `write` writes, written for the first profile and the same lines for the
         others: `key` holds the dialect's `body_key` (what the text depends on)."""
-        self.w.extend(per_program(self.p, key, lambda: self._lines_of(write)))
+        self.w.extend(self.a.get(key, lambda: self._lines_of(write)))
 
     def _lines_of(self, write: Callable[[], None]) -> tuple[list[str], list[Span | None]]:
         w, self.w = self.w, Writer()
@@ -905,11 +861,10 @@ class _GlslWriter:
     def _write_function(self, fn: _Fn) -> None:
         # A local must not hide a module-level name the body may use, nor a GLSL built-in
         # function (the writer itself calls some the user never wrote: `clamp` for `saturate`).
-        reserved = self.d.module_reserved
-        names = _local_names([n for n, _ in fn.params], facts_of(self.p, fn.body))
-        taken = _Taken(reserved, self.g.visible())
-        locals_ = _assign(names, reserved, taken)
-        floats = per_program(self.p, ("float literals",), lambda: FloatTexts(_float_literal))
+        names = _local_names([n for n, _ in fn.params], self.a.facts(fn.body))
+        taken = Namer(self.d.module_names, self.g.visible())
+        locals_ = taken.claim_all(names)
+        floats = self.a.get(("float literals",), lambda: FloatTexts(_float_literal))
         body = _BodyWriter(self.d, self.g, locals_, self.w, taken, floats)
         params = ", ".join(f"{self.type(t)} {locals_[n]}" for n, t in fn.params)
         self.w.line()
@@ -919,7 +874,7 @@ class _GlslWriter:
 
     def main(self) -> None:
         stage, e, w, g = self.e.stage, self.e, self.w, self.g
-        taken = _Taken(self.d.module_reserved, g.all())
+        taken = Namer(self.d.module_names, g.all())
         entry_fn = g.functions[e.name]
         arg = self.stage_input()
         call = f"{entry_fn}({arg})" if arg is not None else f"{entry_fn}()"
@@ -931,7 +886,7 @@ class _GlslWriter:
         elif stage is ir.Stage.VERTEX:
             ret = e.return_type
             if isinstance(ret, StructType):
-                out = _fresh("result", taken)
+                out = taken.fresh("result")
                 w.line(f"{self.type(ret)} {out} = {call};")
                 fmap = g.fields[ret.name]
                 for f in ret.fields:
@@ -950,7 +905,7 @@ class _GlslWriter:
             else:
                 w.line(f"{call};")
         else:
-            size, gid = _fresh("size", taken), _fresh("gid", taken)
+            size, gid = taken.fresh("size"), taken.fresh("gid")
             w.line(f"uvec3 {size} = gl_NumWorkGroups * gl_WorkGroupSize;")
             w.line(f"uvec3 {gid} = gl_GlobalInvocationID;")
             index = f"{gid}.x + {gid}.y * {size}.x + {gid}.z * {size}.x * {size}.y"
@@ -985,8 +940,9 @@ class _GlslWriter:
 # Entry points
 
 
-def emit_glsl(program: ir.Program, entry: str, profile: str) -> Emitted:
-    """GLSL for one entry point of `program` under `profile` (`glsl330`, `glsl450`, `gles300`).
+def emit_glsl(program: ir.Program, entry: str, profile: str, analyses: Analyses | None = None) -> Emitted:
+    """GLSL for one entry point of `program` under `profile` (`glsl330`, `glsl450`, `gles300`);
+    `analyses`: the compile's shared analyses (see `common.Analyses`), or None for fresh ones.
 
     Raises `ShaderkitError` (`E090`) for a compute entry on a profile without compute shaders.
     """
@@ -1004,14 +960,14 @@ def emit_glsl(program: ir.Program, entry: str, profile: str) -> Emitted:
                 )
             ]
         )
-    return _GlslWriter(program, ep, d).emit()
+    return _GlslWriter(program, ep, d, analyses_for(program, analyses)).emit()
 
 
-def emit_glsl_all(program: ir.Program, profile: str) -> dict[str, Emitted]:
+def emit_glsl_all(program: ir.Program, profile: str, analyses: Analyses | None = None) -> dict[str, Emitted]:
     """Every entry point the profile can compile, by entry name (compute skipped where absent)."""
-    d = dialect(profile)
+    d, analyses = dialect(profile), analyses_for(program, analyses)
     return {
-        e.name: emit_glsl(program, e.name, profile)
+        e.name: emit_glsl(program, e.name, profile, analyses)
         for e in program.entry_points
         if e.stage is not ir.Stage.COMPUTE or d.profile.compute
     }

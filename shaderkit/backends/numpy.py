@@ -16,16 +16,20 @@ from __future__ import annotations
 
 import keyword
 import pprint
+from collections.abc import Callable
 from dataclasses import dataclass, replace
+from functools import cache
 from typing import Any
 
 import numpy as np
 
-from shaderkit.backends.common import Emitted, Writer
-from shaderkit.backends.numpy_opt import TabledFor, Tabulate, optimise
+from shaderkit.backends.common import Emitted, ExprWriters, Writer, parenthesise
+from shaderkit.backends.namer import NamePolicy, Namer, suffix_underscores
 from shaderkit.backends.text_safety import docstring_text
 from shaderkit.diagnostics import Diagnostic, ShaderkitError, Span
 from shaderkit.ir import nodes as ir
+from shaderkit.ir.passes import LoopTables, Table, optimise
+from shaderkit.ir.passes.uniformity import Uniformity, converge
 from shaderkit.ir.types import (
     Kind,
     Matrix,
@@ -38,13 +42,13 @@ from shaderkit.ir.types import (
     array_shape,
     component_kind,
 )
-from shaderkit.ir.walk import body_expressions, children, expressions, statement_expressions, statements
+from shaderkit.ir.walk import body_expressions, expressions, statement_expressions, statements
 from shaderkit.passes import tree_pass
 from shaderkit.targets import load_table
 
 __all__ = ["emit_numpy"]
 
-# Python precedence levels (higher binds tighter): comparisons, |, ^, &, shifts, + -, * / // % @,
+# Python precedence levels (`common.parenthesise`: higher binds tighter): comparisons, |, ^, &, shifts, + -, * / // % @,
 # unary - ~, **, and atoms (names, calls, subscripts).
 _P_CMP, _P_OR, _P_XOR, _P_AND, _P_SHIFT = 6, 7, 8, 9, 10
 _P_ADD, _P_MUL, _P_UNARY, _P_POW, _P_ATOM = 11, 12, 13, 14, 16
@@ -61,9 +65,12 @@ def emit_numpy(program: ir.Program, hoist: bool = True) -> Emitted:
     `shaderkit.runtime.npshader`), with one function per helper and per entry point, a
     `<entry>_body` function holding each entry's code, and an `ENTRY_POINTS` table.
     `hoist`: inline small helpers called in loops and move loop invariants out of loops
-    (`numpy_opt`; the values are bit for bit the same either way)."""
+    (the IR passes `shaderkit.ir.passes.optimise`; the values are bit for bit the same either way)."""
     with tree_pass():  # the writer walks expressions recursively, as the compiler does
-        return _ModuleWriter(optimise(program) if hoist else program).emit()
+        if not hoist:
+            return _ModuleWriter(program, LoopTables()).emit()
+        hoisted = optimise(program)
+        return _ModuleWriter(hoisted.program, hoisted.tables).emit()
 
 
 # ---------------------------------------------------------------------------------------------
@@ -75,6 +82,13 @@ def _user_name(want: str) -> str:
     start with `_`, so a user name starting with `_` gets a `u` in front."""
     name = want if want.isidentifier() else "".join(c if c.isalnum() else "_" for c in want)
     return "u" + name if name.startswith("_") else name
+
+
+@cache
+def _names() -> NamePolicy:
+    """Python names: no keyword (`[reserved]` in targets/numpy.toml), user names kept apart
+    from the backend's own (`_user_name`), `_` appended until free."""
+    return NamePolicy(frozenset(load_table("numpy")["reserved"]["keywords"]), _user_name, suffix_underscores)
 
 
 def _rank(t: Type) -> int:
@@ -233,11 +247,12 @@ class _FnInfo:
 
 
 class _ModuleWriter:
-    def __init__(self, program: ir.Program) -> None:
+    def __init__(self, program: ir.Program, loops: LoopTables) -> None:
         self.p = program
+        self.loops = loops  # which `for` loops fill or read a table of hoisted values
         self.t = load_table("numpy")
         self.w = Writer()
-        self.taken: set[str] = set(_MODULE_NAMES)
+        self.names = Namer(_names(), _MODULE_NAMES)
         self.struct_py: dict[str, str] = {}
         self.field_py: dict[str, dict[str, str]] = {}
         self.structs: dict[str, StructType] = {}
@@ -248,11 +263,7 @@ class _ModuleWriter:
 
     # names ------------------------------------------------------------------------------
     def module_name(self, want: str) -> str:
-        name = _user_name(want)
-        while name in self.taken or keyword.iskeyword(name):
-            name += "_"
-        self.taken.add(name)
-        return name
+        return self.names.claim(want)
 
     # entry --------------------------------------------------------------------------------
     def emit(self) -> Emitted:
@@ -395,14 +406,12 @@ loops run while any lane is active, and `return` stores into `_ret` for the retu
 
     # functions --------------------------------------------------------------------------------
     def _run_function(self, fw_args: dict[str, Any]) -> _FunctionWriter:
-        nonuniform: set[str] = set()
-        for _ in range(64):
+        def walk(nonuniform: set[str]) -> tuple[_FunctionWriter, set[str]]:
             fw = _FunctionWriter(self, nonuniform=nonuniform, **fw_args)
             fw.run()
-            if fw.found_nonuniform <= nonuniform:
-                return fw
-            nonuniform = nonuniform | fw.found_nonuniform
-        raise _Emit("uniformity analysis did not converge")  # pragma: no cover - monotone
+            return fw, fw.found_nonuniform
+
+        return converge(walk)  # the uniformity analysis (shaderkit.ir.passes.uniformity)
 
     def emit_helper(self, f: ir.Function) -> None:
         info = self.fn_info[f.name]
@@ -655,15 +664,15 @@ class _FunctionWriter:
         self.uses_mask_param = False
         self.need_done = False
         self.need_ret = False
-        self.uniform_memo: dict[int, bool] = {}
+        self.uniformity = Uniformity(nonuniform, self._masked)
         self.depth_stack: list[int] = []
         self.can_hoist = True  # False while writing a Python `while` header (evaluated per iteration)
         # names
-        self.taken_now: set[str] = set(mod.taken)
+        self.names = mod.names.child()
         self.scopes: list[dict[str, str]] = [{}]
         self.decl_py: dict[int, str] = {}
         self.hoisted: dict[str, Type] = {}  # pyname -> type, zero-initialised at the top
-        # Tabulate.table -> (list, loop var, names, scope level of the list)
+        # Table.name -> (list, loop var, names, scope level of the list)
         self.tables: dict[str, tuple[str, str, list[str], int]] = {}
         self.is_helper = entry is None
         self.discard_entry = (
@@ -688,18 +697,14 @@ class _FunctionWriter:
         raise _Emit(f"{self.name}: unknown local {name!r}")
 
     def _new_local(self, want: str) -> str:
-        py = _user_name(want)
-        while py in self.taken_now or keyword.iskeyword(py):
-            py += "_"
-        self.taken_now.add(py)
-        return py
+        return self.names.claim(want)
 
     def prepare_names(self) -> None:
         """Bind parameters; find locals that must live at function scope (declared twice with
         one type, or read where no declaration of them is in scope, e.g. after the block that
         declared them or before their declaration in a loop body): those are zero-initialised
         at the top and their declarations become assignments, so masked lanes keep values."""
-        self.taken_now = set(self.m.taken)
+        self.names = self.m.names.child()
         fn_scope: dict[str, str] = {}
         for pname, _ in self.params:
             fn_scope[pname] = self._new_local(pname)
@@ -726,8 +731,8 @@ class _FunctionWriter:
                 elif isinstance(s, ir.If):
                     block(s.then)
                     block(s.orelse)
-                elif isinstance(s, TabledFor) and s.source is not None:
-                    block(s.body, {s.var} | set(s.source.names))
+                elif isinstance(s, ir.ForRange) and (t := self.m.loops.reads(s)) is not None:
+                    block(s.body, {s.var} | set(t.names))
                 elif isinstance(s, ir.ForRange):
                     block(s.body, {s.var})
                 elif isinstance(s, ir.While):
@@ -764,24 +769,12 @@ class _FunctionWriter:
     # ------------------------------------------------------------------ uniformity
     def uniform(self, e: Any) -> bool:
         """True if `e` has the same value in every lane (and so a lead of () or (1,))."""
-        key = id(e)
-        got = self.uniform_memo.get(key)
-        if got is not None:
-            return got
-        if isinstance(e, (ir.Literal, ir.UniformRef, ir.TextureRef)):
-            r = True
-        elif isinstance(e, ir.StageInput):
-            r = False
-        elif isinstance(e, ir.Local):
-            r = e.name not in self.nonuniform
-        elif isinstance(e, ir.Call):
-            info = self.m.fn_info.get(e.function)
-            r = info is not None and not info.takes_mask and all(self.uniform(a) for a in e.args)
-        else:
-            kids = children(e)
-            r = all(self.uniform(c) for c in kids)
-        self.uniform_memo[key] = r
-        return r
+        return self.uniformity.uniform(e)
+
+    def _masked(self, function: str) -> bool | None:
+        """Whether helper `function` takes a lane mask (None: not a helper written yet)."""
+        info = self.m.fn_info.get(function)
+        return None if info is None else info.takes_mask
 
     def mark_nonuniform(self, name: str) -> None:
         """Local `name` (IR name) may differ between lanes."""
@@ -876,11 +869,11 @@ class _FunctionWriter:
             return self.stmt_assign(s, ctx)
         if isinstance(s, ir.If):
             return self.stmt_if(s, ctx)
-        if isinstance(s, Tabulate):
-            return self.stmt_tabulate(s, ctx)
-        if isinstance(s, TabledFor):
-            return self.stmt_tabled_for(s, ctx)
         if isinstance(s, ir.ForRange):
+            if (t := self.m.loops.fills(s)) is not None:
+                return self.stmt_tabulate(s, t, ctx)
+            if (t := self.m.loops.reads(s)) is not None:
+                return self.stmt_tabled_for(s, t, ctx)
             return self.stmt_for(s, ctx)
         if isinstance(s, ir.While):
             return self.stmt_while(s, ctx)
@@ -1099,10 +1092,10 @@ class _FunctionWriter:
         finally:
             self.scopes.pop()
 
-    def stmt_tabulate(self, s: Tabulate, ctx: _Ctx) -> _Ctx:
+    def stmt_tabulate(self, s: ir.ForRange, t: Table, ctx: _Ctx) -> _Ctx:
         """The values an outer loop would recompute, once per iteration of this inner loop's
-        range, kept in a list (`numpy_opt.Tabulate`)."""
-        table = self._new_local(s.table)
+        range, kept in a list (`shaderkit.ir.passes.hoist`: `s` fills `t`)."""
+        table = self._new_local(t.name)
         level = len(self.scopes) - 1
         self.scopes.append({})
         try:
@@ -1115,26 +1108,26 @@ class _FunctionWriter:
             self.scopes.append({})
             sub = replace(ctx, loop=_Loop(self.new_id(), False), loop_uniform=True)
             self.block(s.body, sub)
-            names = [self.scopes[-1].get(n) or self.lookup(n) for n in s.names]
+            names = [self.scopes[-1].get(n) or self.lookup(n) for n in t.names]
             self.scopes.pop()
             self.emit(f"{table}.append({_tuple_text(names)})")
             self.depth -= 1
-            self.tables[s.table] = (table, var, names, level)
+            self.tables[t.name] = (table, var, names, level)
         finally:
             self.scopes.pop()
         return ctx
 
-    def stmt_tabled_for(self, s: TabledFor, ctx: _Ctx) -> _Ctx:
-        """A loop whose hoisted values come from its table, one tuple per iteration."""
-        if s.source is None or s.source.table not in self.tables:
+    def stmt_tabled_for(self, s: ir.ForRange, t: Table, ctx: _Ctx) -> _Ctx:
+        """A loop whose hoisted values come from its table `t`, one tuple per iteration."""
+        if t.name not in self.tables:
             raise _Emit("a tabled loop without its table")
         if not self.loop_is_python(self.uniform(s.start) and self.uniform(s.stop), s.body, ctx):
             raise _Emit("a tabled loop must be lane-uniform")
-        table, var, names, level = self.tables[s.source.table]
+        table, var, names, level = self.tables[t.name]
         # read like a local: a compacting loop around this one (the table was built before it)
         # gathers the table's per-lane values to its lanes and restores them after it
         self.ref_log.append((table, level, False))
-        self.scopes.append(dict(zip([s.var, *s.source.names], [var, *names], strict=True)))
+        self.scopes.append(dict(zip([s.var, *t.names], [var, *names], strict=True)))
         try:
             start, _ = self.expr(s.start, ctx, bare=True)
             stop, _ = self.expr(s.stop, ctx, bare=True)
@@ -1346,8 +1339,7 @@ class _FunctionWriter:
 
     @staticmethod
     def wrap(tp: tuple[str, int], min_prec: int) -> str:
-        text, prec = tp
-        return text if prec >= min_prec else f"({text})"
+        return parenthesise(tp[0], tp[1], min_prec)
 
     def expr(self, e: Any, ctx: _Ctx, bare: bool = False) -> tuple[str, int]:
         """Python text for expression `e` and its precedence. `bare` allows a literal to be a
@@ -1368,60 +1360,57 @@ class _FunctionWriter:
         return text, prec
 
     def _expr(self, e: Any, ctx: _Ctx, bare: bool) -> tuple[str, int]:
-        if isinstance(e, ir.Literal):
-            text = self.literal_text(e, bare)
-            return text, (_P_UNARY if text.startswith("-") else _P_ATOM)
-        if isinstance(e, ir.Local):
-            return self.lookup(e.name), _P_ATOM
-        if isinstance(e, ir.UniformRef):
-            return self.m.uniform_py[e.block], _P_ATOM
-        if isinstance(e, ir.TextureRef):
-            return self.m.texture_py[e.name], _P_ATOM
-        if isinstance(e, ir.StageInput):
-            return self.lookup(e.name), _P_ATOM
-        if isinstance(e, ir.FieldAccess):
-            bt = e.base.type
-            if not isinstance(bt, StructType):
-                raise _Emit(f"field access on {bt}")
-            base = self.wrap(self.expr(e.base, ctx), _P_ATOM)
-            return f"{base}.{self.m.field_py[bt.name][e.field]}", _P_ATOM
-        if isinstance(e, ir.Swizzle):
-            b = e.base
-            if isinstance(b, ir.BuiltinCall) and b.name in self.t["texture"]["swizzle_fused"]:
-                letters = "".join(_RGBA[c] for c in e.components)
-                return self.builtin(b, ctx, extra=f'swizzle="{letters}"'), _P_ATOM
-            base = self.wrap(self.expr(b, ctx), _P_ATOM)
-            return f"{base}[..., {self.index_key(tuple(e.components))}]", _P_ATOM
-        if isinstance(e, ir.Index):
-            base = self.wrap(self.expr(e.base, ctx), _P_ATOM)
-            is_mat = isinstance(e.base.type, Matrix)
-            if isinstance(e.index, ir.Literal):
-                k = int(e.index.value)
-                return (f"{base}[..., {k}, :]" if is_mat else f"{base}[..., {k}]"), _P_ATOM
-            idx = self.expr_text(e.index, ctx)
-            return f"sk.{'column' if is_mat else 'component'}({base}, {idx})", _P_ATOM
-        if isinstance(e, ir.Unary):
-            return self.unary(e, ctx, bare)
-        if isinstance(e, ir.Binary):
-            return self.binary(e, ctx)
-        if isinstance(e, ir.Select):
-            cond = self.expr(e.cond, ctx)
-            a = self.expr_text(e.if_true, ctx)
-            b = self.expr_text(e.if_false, ctx)
-            if isinstance(e.type, StructType):
-                return f"sk.select({cond[0]}, {a}, {b})", _P_ATOM
-            r = _rank(e.type)  # the condition gets trailing axes to broadcast over components
-            c = self.wrap(cond, _P_ATOM) + ("[..., None]" if r == 1 else "[..., None, None]") if r else cond[0]
-            return f"np.where({c}, {a}, {b})", _P_ATOM
-        if isinstance(e, ir.Call):
-            return self.call(e, ctx), _P_ATOM
-        if isinstance(e, ir.BuiltinCall):
-            return self.builtin(e, ctx), _P_ATOM
-        if isinstance(e, ir.Construct):
-            return self.construct(e, ctx), _P_ATOM
-        if isinstance(e, ir.Convert):
-            return self.convert(e, ctx)
+        return _EXPR_WRITERS[e.__class__](self, e, ctx, bare)
+
+    def _unknown(self, e: Any, ctx: _Ctx, bare: bool) -> tuple[str, int]:
         raise _Emit(f"unknown expression {type(e).__name__}")
+
+    def _literal(self, e: ir.Literal, ctx: _Ctx, bare: bool) -> tuple[str, int]:
+        text = self.literal_text(e, bare)
+        return text, (_P_UNARY if text.startswith("-") else _P_ATOM)
+
+    def _local(self, e: ir.Local | ir.StageInput, ctx: _Ctx, bare: bool) -> tuple[str, int]:
+        return self.lookup(e.name), _P_ATOM
+
+    def _uniform(self, e: ir.UniformRef, ctx: _Ctx, bare: bool) -> tuple[str, int]:
+        return self.m.uniform_py[e.block], _P_ATOM
+
+    def _texture(self, e: ir.TextureRef, ctx: _Ctx, bare: bool) -> tuple[str, int]:
+        return self.m.texture_py[e.name], _P_ATOM
+
+    def _field(self, e: ir.FieldAccess, ctx: _Ctx, bare: bool) -> tuple[str, int]:
+        bt = e.base.type
+        if not isinstance(bt, StructType):
+            raise _Emit(f"field access on {bt}")
+        base = self.wrap(self.expr(e.base, ctx), _P_ATOM)
+        return f"{base}.{self.m.field_py[bt.name][e.field]}", _P_ATOM
+
+    def _swizzle(self, e: ir.Swizzle, ctx: _Ctx, bare: bool) -> tuple[str, int]:
+        b = e.base
+        if isinstance(b, ir.BuiltinCall) and b.name in self.t["texture"]["swizzle_fused"]:
+            letters = "".join(_RGBA[c] for c in e.components)
+            return self.builtin(b, ctx, extra=f'swizzle="{letters}"'), _P_ATOM
+        base = self.wrap(self.expr(b, ctx), _P_ATOM)
+        return f"{base}[..., {self.index_key(tuple(e.components))}]", _P_ATOM
+
+    def _index(self, e: ir.Index, ctx: _Ctx, bare: bool) -> tuple[str, int]:
+        base = self.wrap(self.expr(e.base, ctx), _P_ATOM)
+        is_mat = isinstance(e.base.type, Matrix)
+        if isinstance(e.index, ir.Literal):
+            k = int(e.index.value)
+            return (f"{base}[..., {k}, :]" if is_mat else f"{base}[..., {k}]"), _P_ATOM
+        idx = self.expr_text(e.index, ctx)
+        return f"sk.{'column' if is_mat else 'component'}({base}, {idx})", _P_ATOM
+
+    def _select(self, e: ir.Select, ctx: _Ctx, bare: bool) -> tuple[str, int]:
+        cond = self.expr(e.cond, ctx)
+        a = self.expr_text(e.if_true, ctx)
+        b = self.expr_text(e.if_false, ctx)
+        if isinstance(e.type, StructType):
+            return f"sk.select({cond[0]}, {a}, {b})", _P_ATOM
+        r = _rank(e.type)  # the condition gets trailing axes to broadcast over components
+        c = self.wrap(cond, _P_ATOM) + ("[..., None]" if r == 1 else "[..., None, None]") if r else cond[0]
+        return f"np.where({c}, {a}, {b})", _P_ATOM
 
     @staticmethod
     def index_key(comps: tuple[int, ...]) -> str:
@@ -1471,7 +1460,7 @@ class _FunctionWriter:
         spec = spec or table.get(op.name)
         if spec is None:
             raise _Emit(f"operator {op.value} on {lt}")
-        sym, prec = spec[0], int(spec[1])
+        sym, prec = spec["op"], int(spec["prec"])
         # scalar op vector/matrix: give the (non-literal) scalar trailing axes to broadcast
         L = self.expand_scalar(L, lt, rt, left)
         R = self.expand_scalar(R, rt, lt, right)
@@ -1573,6 +1562,25 @@ class _FunctionWriter:
         if dst == "bool":
             return f"{self.wrap(x, _P_CMP + 1)} != 0", _P_CMP
         return f"{self.wrap(x, _P_ATOM)}.astype({self.t['dtypes'][dst]})", _P_ATOM
+
+
+_EXPR_WRITERS: ExprWriters[Callable[..., tuple[str, int]]] = ExprWriters({
+    ir.Literal: _FunctionWriter._literal,
+    ir.Local: _FunctionWriter._local,
+    ir.StageInput: _FunctionWriter._local,
+    ir.UniformRef: _FunctionWriter._uniform,
+    ir.TextureRef: _FunctionWriter._texture,
+    ir.FieldAccess: _FunctionWriter._field,
+    ir.Swizzle: _FunctionWriter._swizzle,
+    ir.Index: _FunctionWriter._index,
+    ir.Unary: _FunctionWriter.unary,
+    ir.Binary: lambda w, e, ctx, bare: w.binary(e, ctx),
+    ir.Select: _FunctionWriter._select,
+    ir.Call: lambda w, e, ctx, bare: (w.call(e, ctx), _P_ATOM),
+    ir.BuiltinCall: lambda w, e, ctx, bare: (w.builtin(e, ctx), _P_ATOM),
+    ir.Construct: lambda w, e, ctx, bare: (w.construct(e, ctx), _P_ATOM),
+    ir.Convert: lambda w, e, ctx, bare: w.convert(e, ctx),
+}, default=_FunctionWriter._unknown)  # fmt: skip
 
 
 def _tuple_items(names: list[str]) -> str:

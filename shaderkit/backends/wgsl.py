@@ -28,7 +28,17 @@ from functools import cache
 from pathlib import Path
 from typing import Any, NamedTuple
 
-from shaderkit.backends.common import Emitted, FloatTexts, Writer, facts_of, shortest_float32
+from shaderkit.backends.common import (
+    Analyses,
+    Emitted,
+    ExprWriters,
+    FloatTexts,
+    Writer,
+    analyses_for,
+    parenthesise,
+    shortest_float32,
+)
+from shaderkit.backends.namer import NamePolicy, Namer, suffix_underscores
 from shaderkit.backends.text_safety import comment_text
 from shaderkit.diagnostics import NO_SPAN, Span
 from shaderkit.ir.layout import wgsl_align_size
@@ -80,23 +90,21 @@ from shaderkit.ir.types import (
     VoidType,
     width,
 )
-from shaderkit.ir.walk import BodyFacts, by_class, expressions, lvalue_root, statements
+from shaderkit.ir.walk import BodyFacts, expressions, lvalue_root, statements
 from shaderkit.targets import load_table
 
 __all__ = ["emit_wgsl", "wgsl_interface_names", "wgsl_name_is_free", "wgsl_type"]
 
 _LETTERS = "xyzw"
 
-# Precedence levels of the WGSL expression grammar, tightest first.
-P_PRIMARY, P_UNARY, P_MUL, P_ADD, P_SHIFT, P_REL, P_BIT, P_LOGIC = range(8)
+# Precedence levels of the WGSL expression grammar (`common.parenthesise`: higher binds tighter).
+P_LOGIC, P_BIT, P_REL, P_SHIFT, P_ADD, P_MUL, P_UNARY, P_PRIMARY = range(8)
 # A comparison with `<`/`>` inside an argument list can be read as a template list
 # (`vec2<bool>(a < b, c > d)` parses as `a<b, c>`), so those are parenthesised there.
 _ANGLE_OPS = frozenset({"<", "<=", ">", ">="})
-# Operators `binary` writes its own way, as module tuples: 3.11 does not specialise a load from
-# a class, so each `BinaryOp.POW` in a per-node test is a generic lookup (~5x a global's cost).
+# Operators `binary` writes its own way: as calls (pow, the floor helpers), and vector equality.
 _CALL_OPS = (BinaryOp.FLOOR_DIV, BinaryOp.FLOOR_MOD, BinaryOp.POW)
 _EQUALITY_OPS = (BinaryOp.EQ, BinaryOp.NE)
-_FLOAT = Kind.FLOAT  # (the kind of most literals)
 
 
 @cache
@@ -106,30 +114,50 @@ def _table() -> dict:
 
 @cache
 def _binary_spellings() -> dict[str, tuple[str, str, bool]]:
-    """The table's binary operators: IR spelling -> (WGSL spelling, precedence class, whether
+    """The table's binary operators: IR op name -> (WGSL spelling, precedence class, whether
     WGSL wants both operands of one shape)."""
     mixed = _table()["capabilities"]["mixed_scalar_vector"]
-    return {
-        op: (spelled, cls, spelled not in mixed or cls in ("shift", "bit", "logic", "rel"))
-        for op, (spelled, cls) in _table()["binary"].items()
-    }
+    out = {}
+    for op, entry in _table()["binary"].items():
+        spelled, cls = entry["op"], entry["class"]
+        out[op] = (spelled, cls, spelled not in mixed or cls in ("shift", "bit", "logic", "rel"))
+    return out
 
 
 @cache
 def _reserved() -> frozenset[str]:
-    names = _table()["names"]
+    names = _table()["reserved"]
     return frozenset(names["keywords"]) | frozenset(names["reserved"])
 
 
 @cache
 def _taboo() -> frozenset[str]:
     """Names a user variable or function must not take (reserved + what we emit)."""
-    return _reserved() | frozenset(_table()["names"]["predeclared"])
+    return _reserved() | frozenset(_table()["reserved"]["predeclared"])
 
 
 def wgsl_name_is_free(name: str) -> bool:
     """True when `name` can be used as a WGSL variable or function name unchanged."""
-    return name not in _taboo() and not name.startswith("__") and name != "_"
+    return Namer(_module_names()).is_free(name)
+
+
+def _legalise(name: str) -> str:
+    """WGSL reserves a leading double underscore, and `_` alone is not a name."""
+    if name.startswith("__"):
+        return "u" + name
+    return "_v" if name == "_" else name
+
+
+@cache
+def _module_names() -> NamePolicy:
+    """Module-scope and local names: no keyword, reserved word, or predeclared name."""
+    return NamePolicy(_taboo(), _legalise, suffix_underscores)
+
+
+@cache
+def _field_names() -> NamePolicy:
+    """Struct members: only keywords and reserved words are out (members have their own scope)."""
+    return NamePolicy(_reserved(), _legalise, suffix_underscores)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -137,7 +165,7 @@ def wgsl_name_is_free(name: str) -> bool:
 
 
 def _scalar_name(kind: Kind) -> str:
-    return _table()["types"][kind._value_]  # (`_value_`: `.value` is a Python-level property)
+    return _table()["types"][kind.value]
 
 
 def wgsl_type(t: Type, *, uniform: bool = False) -> str:
@@ -204,36 +232,6 @@ def _scalar_literal(value: bool | int | float, kind: Kind) -> str:
 # Names
 
 
-class _Names:
-    """Deterministic renaming: a name keeps its spelling unless taboo or taken, then gets `_`s."""
-
-    def __init__(self, taken: set[str] | None = None, taboo: frozenset[str] | None = None) -> None:
-        self.taken: set[str] = set(taken or ())
-        self.taboo = _taboo() if taboo is None else taboo
-
-    def claim(self, want: str) -> str:
-        name = want
-        if name.startswith("__"):
-            name = "u" + name  # WGSL reserves a leading double underscore
-        if name == "_":
-            name = "_v"
-        while name in self.taboo or name in self.taken:
-            name += "_"
-        self.taken.add(name)
-        return name
-
-    def claim_all(self, wanted: list[str]) -> dict[str, str]:
-        """Claim several names at once: the legal ones keep their spelling, the rest yield."""
-        out = {w: self.claim(w) for w in wanted if self.is_free(w)}
-        for w in wanted:
-            if w not in out:
-                out[w] = self.claim(w)
-        return out
-
-    def is_free(self, name: str) -> bool:
-        return name not in self.taboo and name not in self.taken and not name.startswith("__") and name != "_"
-
-
 # ---------------------------------------------------------------------------------------------
 # Expressions as text
 
@@ -244,21 +242,16 @@ class _E(NamedTuple):
     op: str = ""  # the top-level operator spelling, for chaining and template safety
 
 
-def _wrap(e: _E, max_prec: int) -> str:
-    return e.text if e.prec <= max_prec else f"({e.text})"
+def _wrap(e: _E, min_prec: int) -> str:
+    return parenthesise(e.text, e.prec, min_prec)
 
 
 def _arg(e: _E) -> str:
     return f"({e.text})" if e.op in _ANGLE_OPS else e.text
 
 
-_new_tuple = tuple.__new__
-
-
 def _primary(text: str) -> _E:
-    # tuple.__new__, not _E(...): a NamedTuple's own __new__ is one more Python call, and
-    # about every other node of a body is written through here
-    return _new_tuple(_E, (text, P_PRIMARY, ""))
+    return _E(text, P_PRIMARY)
 
 
 def _call(fn: str, args: list[_E]) -> _E:
@@ -365,10 +358,11 @@ def _analyze(body: list[Stmt], params: list[str], facts: BodyFacts) -> _Scopes:
 
 
 class _Module:
-    def __init__(self, program: Program) -> None:
+    def __init__(self, program: Program, analyses: Analyses) -> None:
         self.p = program
+        self.a = analyses
         self.table = _table()
-        self.names = _Names()
+        self.names = Namer(_module_names())
         self.struct_names: dict[str, str] = {}
         self.field_names: dict[tuple[str, str], str] = {}
         # uniform mat2 fields stored as two vec2 members (see targets/wgsl.toml)
@@ -415,7 +409,7 @@ class _Module:
             self.functions[f.name] = self.names.claim(f.name)
         split = self.table["capabilities"]["uniform_mat2_as_columns"]
         for s in self._all_structs():
-            names = _Names(taboo=_reserved())
+            names = Namer(_field_names())
             fields = names.claim_all([f.name for f in s.fields])
             for f in s.fields:
                 self.field_names[(s.name, f.name)] = fields[f.name]
@@ -697,7 +691,7 @@ class _Module:
     def _wrapper(self, e: EntryPoint) -> Emitted:
         w = Writer()
         name, body = self.entries[e.name], self.bodies[e.name]
-        local = _Names(self.names.taken)  # wrapper locals must not shadow what it calls
+        local = self.names.child()  # wrapper locals must not shadow what it calls
         args: list[str] = []
         params: list[str] = []
         if e.input is not None:
@@ -735,7 +729,7 @@ class _Module:
         w.line()
         return w.finish()
 
-    def _compute_wrapper(self, w: Writer, e: EntryPoint, local: _Names, params: list[str], call: str) -> None:
+    def _compute_wrapper(self, w: Writer, e: EntryPoint, local: Namer, params: list[str], call: str) -> None:
         sp = e.span
         x, y, z = e.workgroup_size
         uvec3 = self.type(Vector(Kind.UINT, 3))
@@ -812,9 +806,9 @@ class _FnWriter:
         self.body = body
         self.return_type = return_type
         self.w = Writer()
-        facts = facts_of(mod.p, body)
+        facts = mod.a.facts(body)
         self.scopes = _analyze(body, [p[0] for p in params], facts)
-        self.names = _Names(mod.names.taken)
+        self.names = mod.names.child()
         self.params: list[tuple[str, str, Type, Span]] = []  # (wgsl param, local, type, span)
         self.local = self.names.claim_all(list(dict.fromkeys([p[0] for p in params] + facts.declared)))
         for name, t, span in params:
@@ -860,7 +854,7 @@ class _FnWriter:
         elif isinstance(s, Assign):
             self.assign(s.target, s.value, s.span)
         elif isinstance(s, If):
-            self.if_chain(s, "if")
+            self.if_chain(s)
         elif isinstance(s, ForRange):
             self.for_range(s)
         elif isinstance(s, While):
@@ -883,32 +877,19 @@ class _FnWriter:
         else:
             raise TypeError(f"unknown statement {s!r}")
 
-    def if_chain(self, s: If, keyword: str) -> None:
+    def if_chain(self, s: If) -> None:
+        """`if`, then `} else if c {` for each `elif` (one line, as elif reads), then `else`;
+        the closing lines carry the span of the last `if` of the chain."""
         w = self.w
-        w.line(f"{keyword} {self.expr(s.cond).text} {{", s.span)
-        w.indent()
-        self.block(s.then)
-        w.dedent()
-        if len(s.orelse) == 1 and isinstance(s.orelse[0], If):
-            self.if_chain_else(s.orelse[0])
-            return
-        if s.orelse:
-            w.line("} else {", s.span)
+        head = "if"
+        while True:
+            w.line(f"{head} {self.expr(s.cond).text} {{", s.span)
             w.indent()
-            self.block(s.orelse)
+            self.block(s.then)
             w.dedent()
-        w.line("}", s.span)
-
-    def if_chain_else(self, s: If) -> None:
-        # `} else if c {` continues the chain on one line, as elif reads
-        w = self.w
-        w.line(f"}} else if {self.expr(s.cond).text} {{", s.span)
-        w.indent()
-        self.block(s.then)
-        w.dedent()
-        if len(s.orelse) == 1 and isinstance(s.orelse[0], If):
-            self.if_chain_else(s.orelse[0])
-            return
+            if not (len(s.orelse) == 1 and isinstance(s.orelse[0], If)):
+                break
+            s, head = s.orelse[0], "} else if"
         if s.orelse:
             w.line("} else {", s.span)
             w.indent()
@@ -928,7 +909,7 @@ class _FnWriter:
         cmp = "<" if s.step > 0 else ">"
         step = f"{'+' if s.step > 0 else '-'}= {_int_text(abs(s.step), Kind.INT)}"
         start = self.expr(s.start).text
-        w.line(f"for (var {i}: i32 = {start}; {i} {cmp} {_wrap(stop, P_SHIFT - 1)}; {i} {step}) {{", s.span)
+        w.line(f"for (var {i}: i32 = {start}; {i} {cmp} {_wrap(stop, P_ADD)}; {i} {step}) {{", s.span)
         w.indent()
         self.block(s.body)
         w.dedent()
@@ -1042,8 +1023,7 @@ class _FnWriter:
     def expr(self, e: Expr) -> _E:
         """`e` as WGSL text, by the writer for its class (a table, not a chain of isinstance
         checks: this runs for every node of every function)."""
-        write = _EXPR_WRITERS.get(e.__class__) or by_class(_EXPR_WRITERS, e.__class__)
-        return write(self, e)
+        return _EXPR_WRITERS[e.__class__](self, e)
 
     def component_of(self, e: _ComponentOf) -> _E:
         return self.swizzle(Swizzle(e.base, (e.index,), Scalar(_kind(e.base.type))))
@@ -1051,7 +1031,7 @@ class _FnWriter:
     def literal(self, e: Literal) -> _E:
         assert isinstance(e.type, Scalar), "literals are scalars"
         kind = e.type.kind
-        text = self.m.float_text(float(e.value)) if kind is _FLOAT else _scalar_literal(e.value, kind)
+        text = self.m.float_text(float(e.value)) if kind is Kind.FLOAT else _scalar_literal(e.value, kind)
         return _E(text, P_UNARY if text.startswith("-") else P_PRIMARY)
 
     def local_ref(self, e: Local | StageInput) -> _E:
@@ -1127,7 +1107,7 @@ class _FnWriter:
                 return _E(f"{_wrap(operand, P_MUL)} * {_float_text(-1.0)}", P_MUL, "*")
             if isinstance(t, (Scalar, Vector)) and t.kind is Kind.UINT:  # nor unsigned negation
                 return _E(f"{m.zero(t)} - {_wrap(operand, P_MUL)}", P_ADD, "-")
-        spelled = self.m.table["unary"][e.op._value_]
+        spelled = self.m.table["unary"][e.op.name]
         inner = _wrap(operand, P_UNARY)
         if inner.startswith(spelled) and spelled == "-":
             inner = f"({inner})"  # `--x` would read as a decrement
@@ -1151,7 +1131,7 @@ class _FnWriter:
             special = self.matrix_arith(op, left, right, lt, rt, e.type)
             if special is not None:
                 return special
-        spelled, cls, equal_shapes = _binary_spellings()[op._value_]  # (`.value`: a Python property)
+        spelled, cls, equal_shapes = _binary_spellings()[op.name]
         if equal_shapes:  # splat a scalar next to a vector
             shape = lt if isinstance(lt, Vector) else rt
             left, right = self._fit(left, lt, shape), self._fit(right, rt, shape)
@@ -1205,8 +1185,8 @@ class _FnWriter:
                         _binary_text(
                             spelled,
                             "rel",
-                            _primary(f"{_wrap(left, 0)}[{c}]"),
-                            _primary(f"{_wrap(right, 0)}[{c}]"),
+                            _primary(f"{_wrap(left, P_PRIMARY)}[{c}]"),
+                            _primary(f"{_wrap(right, P_PRIMARY)}[{c}]"),
                         )
                     ],
                 )
@@ -1233,11 +1213,12 @@ class _FnWriter:
             return _binary_text("*", "mul", left, recip)
         # Column by column: m + s, s - m, s / m, and component-wise m * n / m / n.
         assert isinstance(t, Matrix)
-        spelled, cls = self.m.table["binary"][op.value]
+        entry = self.m.table["binary"][op.name]
+        spelled, cls = entry["op"], entry["class"]
         cols = []
         for c in range(t.size):
-            lc = _primary(f"{_wrap(left, 0)}[{c}]") if isinstance(lt, Matrix) else left
-            rc = _primary(f"{_wrap(right, 0)}[{c}]") if isinstance(rt, Matrix) else right
+            lc = _primary(f"{_wrap(left, P_PRIMARY)}[{c}]") if isinstance(lt, Matrix) else left
+            rc = _primary(f"{_wrap(right, P_PRIMARY)}[{c}]") if isinstance(rt, Matrix) else right
             cols.append(_binary_text(spelled, cls, lc, rc))
         return _call(self.m.type(t), cols)
 
@@ -1245,7 +1226,7 @@ class _FnWriter:
         c = self.expr(cond)
         if isinstance(ty, Matrix):  # WGSL select takes scalars and vectors only
             cols = [
-                self._select_text(_primary(f"{_wrap(f, 0)}[{i}]"), _primary(f"{_wrap(t, 0)}[{i}]"), c)
+                self._select_text(_primary(f"{_wrap(f, P_PRIMARY)}[{i}]"), _primary(f"{_wrap(t, P_PRIMARY)}[{i}]"), c)
                 for i in range(ty.size)
             ]
             return _call(self.m.type(ty), cols)
@@ -1253,7 +1234,7 @@ class _FnWriter:
             fields = []
             for fld in ty.fields:
                 name = self.m.field(ty, fld.name)
-                tf, ff = _primary(f"{_wrap(t, 0)}.{name}"), _primary(f"{_wrap(f, 0)}.{name}")
+                tf, ff = _primary(f"{_wrap(t, P_PRIMARY)}.{name}"), _primary(f"{_wrap(f, P_PRIMARY)}.{name}")
                 fields.append(self._select_struct_field(cond, tf, ff, fld.type))
             return _call(self.m.type(ty), fields)
         return self._select_text(f, t, c)
@@ -1389,7 +1370,7 @@ def _kind(t: Type) -> Kind:
 # ---------------------------------------------------------------------------------------------
 
 
-_EXPR_WRITERS: dict[type, Callable[[_FnWriter, Any], _E]] = {
+_EXPR_WRITERS: ExprWriters[Callable[[_FnWriter, Any], _E]] = ExprWriters({
     _ComponentOf: _FnWriter.component_of,
     Literal: _FnWriter.literal,
     Local: _FnWriter.local_ref,
@@ -1407,12 +1388,13 @@ _EXPR_WRITERS: dict[type, Callable[[_FnWriter, Any], _E]] = {
     BuiltinCall: _FnWriter.builtin,
     Construct: _FnWriter.construct,
     Convert: _FnWriter.convert,
-}
+})
 
 
-def emit_wgsl(program: Program) -> Emitted:
-    """One WGSL module with every entry point of `program`, with a per-line source map."""
-    return _Module(program).emit()
+def emit_wgsl(program: Program, analyses: Analyses | None = None) -> Emitted:
+    """One WGSL module with every entry point of `program`, with a per-line source map;
+    `analyses`: the compile's shared analyses (see `common.Analyses`), or None for fresh ones."""
+    return _Module(program, analyses_for(program, analyses)).emit()
 
 
 def wgsl_interface_names(program: Program) -> dict[str, dict[str, str]]:
@@ -1421,7 +1403,7 @@ def wgsl_interface_names(program: Program) -> dict[str, dict[str, str]]:
     They equal the IR's names unless one collides with a WGSL keyword or reserved word
     (`type` -> `type_`); reflection should read them from here rather than assume.
     """
-    m = _Module(program)
+    m = _Module(program, Analyses(program))
     return {
         "entries": dict(m.entries),
         "bodies": dict(m.bodies),
