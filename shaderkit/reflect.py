@@ -2,9 +2,9 @@
 
 from __future__ import annotations
 
-from shaderkit import __version__
 from shaderkit.ir.nodes import EntryPoint, Program, Stage
 from shaderkit.ir.types import StructType, Type
+from shaderkit.version import __version__
 
 
 def _type_name(t: Type) -> str:

@@ -29,7 +29,6 @@ from dataclasses import dataclass, field
 from multiprocessing.context import BaseContext
 from pathlib import Path
 
-from shaderkit import __version__
 from shaderkit.api import Effect
 from shaderkit.compiler import load_modules, option_decls
 from shaderkit.diagnostics import Diagnostic, ShaderkitError, Span
@@ -40,6 +39,7 @@ from shaderkit.ir.nodes import Program
 from shaderkit.variants.cache import VariantCache, cache_key
 from shaderkit.variants.progress import Progress
 from shaderkit.variants.space import VariantSpace, display_value, format_value, space_of
+from shaderkit.version import __version__
 
 __all__ = [
     "MANIFEST_FORMAT",

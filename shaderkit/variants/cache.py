@@ -22,8 +22,8 @@ from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
 
-from shaderkit import __version__
 from shaderkit.files import write_atomically
+from shaderkit.version import __version__
 
 __all__ = ["CACHE_FORMAT", "VariantCache", "cache_key", "compiler_fingerprint", "default_cache_dir"]
 

@@ -21,10 +21,10 @@ import json
 from collections.abc import Mapping, Sequence
 from typing import Any
 
-from shaderkit import __version__
 from shaderkit.diagnostics import Diagnostic, ShaderkitError, Span
 from shaderkit.variants.build import VariantBuild, json_text
 from shaderkit.variants.space import VariantSpace, display_value, format_value
+from shaderkit.version import __version__
 
 __all__ = ["PACKAGES", "package_files", "three_std140_offsets", "threejs_module", "webgpu_data",
            "webgpu_module"]
