@@ -39,7 +39,7 @@ def main() -> int:
     ap.add_argument("--size", type=int, default=128)
     args = ap.parse_args()
     files = sorted(str(p) for p in (ROOT / "library").glob("*.py"))
-    base_cmd = [sys.executable, "-m", "shaderkit.cli", "crossval", *files, "--size", str(args.size), "--json"]
+    base_cmd = [sys.executable, "-m", "shaderkit", "crossval", *files, "--size", str(args.size), "--json"]
     full, numpy_only, last = [], [], {}
     for _ in range(args.runs):
         dt, last = timed(base_cmd)

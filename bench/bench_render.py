@@ -41,7 +41,7 @@ def median(xs: list[float]) -> float:
 def cold(scene: Path, out: Path, args: argparse.Namespace, env: dict[str, str]) -> tuple[float, float]:
     """(wall seconds, CPU seconds) of one fresh `shaderkit render` process. On a shared machine
     the CPU time (user + sys, all threads) is the better guide to an idle machine's wall time."""
-    cmd = [sys.executable, "-m", "shaderkit.cli", "render", str(scene), "-o", str(out), "--size", args.size,
+    cmd = [sys.executable, "-m", "shaderkit", "render", str(scene), "-o", str(out), "--size", args.size,
            "--backend", args.backend, "-q"]
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t = time.perf_counter()
@@ -56,7 +56,7 @@ def medians(runs: list[tuple[float, float]]) -> tuple[float, float]:
 
 
 def stages(scene_path: Path, size: tuple[int, int], backend: str, runs: int) -> dict:
-    from shaderkit.render.command import make_renderer
+    from shaderkit.render.frames import make_renderer
     from shaderkit.render.scene import load_scene
 
     t0 = time.perf_counter()

@@ -17,7 +17,7 @@ ROOT = Path(__file__).resolve().parent.parent
 
 
 def render(scene_path: Path, size: tuple[int, int] | None, backend: str = "gl"):
-    from shaderkit.render.command import render_frames
+    from shaderkit.render.frames import render_frames
     from shaderkit.render.scene import load_scene
 
     scene = load_scene(scene_path)

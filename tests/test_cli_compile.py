@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-from shaderkit.cli import main
+from shaderkit.commands import main
 
 ROOT = Path(__file__).resolve().parents[1]
 CRT = ROOT / "examples" / "crt.py"
@@ -84,7 +84,7 @@ def test_one_broken_effect_writes_nothing_and_reports_its_line(tmp_path: Path, c
 
 
 def test_a_closed_pipe_is_not_an_internal_error(tmp_path: Path) -> None:
-    cmd = [sys.executable, "-m", "shaderkit.cli", "compile", str(CRT), "--target", "all", "-o", str(tmp_path),
+    cmd = [sys.executable, "-m", "shaderkit", "compile", str(CRT), "--target", "all", "-o", str(tmp_path),
            "--json"]
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     assert proc.stdout is not None and proc.stderr is not None

@@ -19,7 +19,7 @@ from conftest import missing
 
 from shaderkit import crossval as cv
 from shaderkit.api import load_source
-from shaderkit.cli import main
+from shaderkit.commands import main
 from shaderkit.validate import naga
 
 # At collection: wgpu's GL adapter would break moderngl in this process (ARCHITECTURE.md).
@@ -212,7 +212,7 @@ def test_nan_is_reported_never_compared(drivers, tmp_path: Path) -> None:
 def test_a_backend_that_cannot_start_is_skipped_or_fails_under_require_all(tmp_path: Path) -> None:
     """A real missing adapter (wgpu asked for Metal here): skip with the reason; CI fails."""
     path = write(tmp_path, "probe.py", PROBE)
-    cmd = [sys.executable, "-m", "shaderkit.cli", "crossval", path, "--size", "4", "--backend", "numpy,wgsl"]
+    cmd = [sys.executable, "-m", "shaderkit", "crossval", path, "--size", "4", "--backend", "numpy,wgsl"]
     env = {**os.environ, "PYTHONPATH": str(ROOT), "SHADERKIT_WGPU_BACKENDS": "Metal"}
     env.pop("SHADERKIT_REQUIRE_ALL", None)
     out = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=300)

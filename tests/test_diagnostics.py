@@ -186,7 +186,7 @@ def test_independent_errors_are_all_reported_in_one_run():
 def test_cli_prints_diagnostic_and_exits_1_without_traceback(tmp_path):
     f = tmp_path / "bad.py"
     f.write_text(CASES["near_miss_type"])
-    r = subprocess.run([sys.executable, "-m", "shaderkit.cli", "compile", str(f), "-o", str(tmp_path / "o")],
+    r = subprocess.run([sys.executable, "-m", "shaderkit", "compile", str(f), "-o", str(tmp_path / "o")],
                        capture_output=True, text=True)
     assert r.returncode == 1
     assert f"{f}:14:9: error[E020]: unknown name `vec`" in r.stderr

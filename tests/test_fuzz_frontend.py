@@ -79,7 +79,7 @@ def test_a_mutant_through_the_cli_exits_1_without_a_traceback(tmp_path: Path, ki
         path.write_bytes(source.encode()[:300] + b"\xff\xfe\x80" + source.encode()[300:])  # not UTF-8
     else:
         path.write_text(mutate(source))
-    proc = subprocess.run([sys.executable, "-m", "shaderkit.cli", "check", str(path)], capture_output=True,
+    proc = subprocess.run([sys.executable, "-m", "shaderkit", "check", str(path)], capture_output=True,
                           text=True, timeout=120, cwd=tmp_path)
     assert proc.returncode == 1, (proc.returncode, proc.stderr[-2000:])
     assert "Traceback" not in proc.stderr and "internal error" not in proc.stderr, proc.stderr[-2000:]

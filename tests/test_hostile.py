@@ -131,7 +131,7 @@ def test_a_ten_megabyte_file_ends_in_E005_through_the_cli(tmp_path: Path) -> Non
 
     p = tmp_path / "big.py"
     p.write_text(frag("x = 1.0\n" + "x = x + 1.0\n" * (1 << 20) + "return vec4(x)"))
-    proc = subprocess.run([sys.executable, "-m", "shaderkit.cli", "check", str(p)], capture_output=True, text=True,
+    proc = subprocess.run([sys.executable, "-m", "shaderkit", "check", str(p)], capture_output=True, text=True,
                           timeout=60, cwd=REPO)
     assert proc.returncode == 1, proc.stderr
     assert "E005" in proc.stderr and "Traceback" not in proc.stderr
@@ -429,7 +429,7 @@ FADE = str(REPO / "library" / "fade.py")
 
 def shaderkit(*args: str, cwd: Path = REPO, timeout: float = 300) -> subprocess.CompletedProcess:
     env = {**os.environ, "PYTHONPATH": str(REPO)}
-    return subprocess.run([sys.executable, "-m", "shaderkit.cli", *args], capture_output=True, text=True,
+    return subprocess.run([sys.executable, "-m", "shaderkit", *args], capture_output=True, text=True,
                           env=env, cwd=cwd, timeout=timeout)
 
 
@@ -525,7 +525,7 @@ def test_concurrent_compiles_into_one_folder_write_whole_files(tmp_path: Path) -
     out = tmp_path / "out"
     env = {**os.environ, "PYTHONPATH": str(REPO)}
     for _ in range(3):
-        procs = [subprocess.Popen([sys.executable, "-m", "shaderkit.cli", "compile",
+        procs = [subprocess.Popen([sys.executable, "-m", "shaderkit", "compile",
                                    *[str(REPO / "library" / n) for n in g], "-o", str(out)],
                                   cwd=REPO, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
                  for g in groups]
@@ -544,7 +544,7 @@ def test_concurrent_variant_builds_into_one_folder_leave_a_consistent_manifest(t
     narrowings = [["--option", "MASK=0"], ["--option", "MASK=1,2"], ["--option", "CURVED=false"]]
     env = {**os.environ, "PYTHONPATH": str(REPO)}
     for _ in range(3):
-        procs = [subprocess.Popen([sys.executable, "-m", "shaderkit.cli", "variants", str(REPO / "library" / "crt.py"),
+        procs = [subprocess.Popen([sys.executable, "-m", "shaderkit", "variants", str(REPO / "library" / "crt.py"),
                                    "-t", "glsl330,wgsl", "--no-validate", "--no-cache", *n, "-o", str(out)],
                                   cwd=REPO, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
                  for n in narrowings]
@@ -587,7 +587,7 @@ def test_interrupt_at_a_moment(tmp_path: Path, moment: str, require_tool) -> Non
             "variants -j 1 mid-build": ["variants", parallax, "-t", "glsl330", "--no-cache", "-j", "1", "-o",
                                         str(tmp_path / "out")]}[moment]
     env = {**os.environ, "PYTHONPATH": str(REPO)}
-    p = subprocess.Popen([sys.executable, "-m", "shaderkit.cli", *args], cwd=REPO, env=env, text=True,
+    p = subprocess.Popen([sys.executable, "-m", "shaderkit", *args], cwd=REPO, env=env, text=True,
                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True)
     lines: list[str] = []
     reader = threading.Thread(target=lambda: lines.extend(iter(p.stdout.readline, "")), daemon=True)

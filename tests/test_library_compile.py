@@ -100,7 +100,7 @@ def test_cli_check_passes_on_a_library_module():
     missing = _validators_missing()
     if missing:
         pytest.skip(missing)
-    proc = subprocess.run([sys.executable, "-m", "shaderkit.cli", "check", str(LIBRARY / "noise.py")],
+    proc = subprocess.run([sys.executable, "-m", "shaderkit", "check", str(LIBRARY / "noise.py")],
                           capture_output=True, text=True, cwd=ROOT, timeout=300)
     assert proc.returncode == 0, proc.stdout + proc.stderr
     assert "all valid" in proc.stdout

@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 from conftest import missing
 
-from shaderkit.cli import main
+from shaderkit.commands import main
 from shaderkit.render.compare import diff_stats, heat_map
 from shaderkit.render.images import to_rgb8, write_png
 from shaderkit.render.scene import load_scene, parse_scene

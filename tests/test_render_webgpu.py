@@ -103,7 +103,7 @@ def test_feedback_and_mipmapped_targets_agree_too(drivers):
 def test_the_command_line_renders_with_wgsl(drivers, tmp_path: Path):
     from PIL import Image
 
-    from shaderkit.cli import main
+    from shaderkit.commands import main
 
     out = tmp_path / "lab.png"
     assert main(["render", str(LAB), "-o", str(out), "--backend", "wgsl", "--size", "48x27", "-q"]) == 0

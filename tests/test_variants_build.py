@@ -21,7 +21,7 @@ import pytest
 from conftest import missing
 
 import shaderkit
-from shaderkit.cli import main
+from shaderkit.commands import main
 from shaderkit.variants.build import EffectSource, build_variants, manifest, write_build
 from shaderkit.variants.cache import VariantCache, cache_key, default_cache_dir
 from shaderkit.variants.progress import Progress

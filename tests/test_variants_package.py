@@ -18,7 +18,7 @@ from conftest import missing
 from hypothesis import given
 from hypothesis import strategies as st
 
-from shaderkit.cli import main
+from shaderkit.commands import main
 from shaderkit.compiler import load_modules
 from shaderkit.diagnostics import ShaderkitError
 from shaderkit.ir.layout import layout

@@ -1,13 +1,27 @@
-"""The `shaderkit crossval` command line, kept apart from `crossval.py` so that every
-`shaderkit` invocation doesn't import NumPy and the runtimes just to build its parser."""
+"""`shaderkit crossval`: every entry point of every variant on every backend, against NumPy.
+
+    shaderkit crossval FILE... [--size N] [--json] [--images DIR] [--backend numpy,glsl,wgsl]
+                       [-I DIR] [--option NAME=VALUE]
+
+Exit status: 0 all pass, 1 any failure (a mismatch, NaN/Inf, a driver error, or a backend that
+could not start under SHADERKIT_REQUIRE_ALL=1), 2 a malformed command line. The run itself is
+`shaderkit.crossval`, imported only when the command runs (building the parser must not import
+NumPy and the runtimes).
+"""
 
 from __future__ import annotations
 
 import argparse
+import json
+import os
+import time
 from collections.abc import Callable
 from typing import Any
 
-BACKENDS = ("numpy", "glsl", "wgsl")
+from shaderkit.commands.common import UsageError, parse_options
+from shaderkit.crossval import BACKENDS
+
+__all__ = ["cmd_crossval", "register"]
 
 EPILOG = """\
 examples:
@@ -38,8 +52,6 @@ def register(subparsers: Any, common: Callable[[argparse.ArgumentParser], None],
 
 
 def _run(args: argparse.Namespace) -> int:
-    from shaderkit.crossval import cmd_crossval
-
     if not args.images:
         return cmd_crossval(args)
     from shaderkit.files import staged_folder
@@ -50,3 +62,34 @@ def _run(args: argparse.Namespace) -> int:
     with staged_folder(args.images) as staging:
         args.images = str(staging)
         return cmd_crossval(args)
+
+
+def cmd_crossval(args: argparse.Namespace) -> int:
+    from shaderkit.crossval.report import HEADER, format_row
+    from shaderkit.crossval.run import crossval
+
+    names = [b.strip() for b in args.backend.split(",") if b.strip()]
+    unknown = [n for n in names if n not in BACKENDS]
+    if unknown or not names:
+        raise UsageError(f"--backend takes a comma-separated subset of {', '.join(BACKENDS)}; got {args.backend!r}")
+    if args.size < 2:
+        raise UsageError("--size must be at least 2")
+    require_all = os.environ.get("SHADERKIT_REQUIRE_ALL") == "1"
+    if not args.json:
+        print(HEADER)
+    t0 = time.perf_counter()
+    if not args.tolerance_scale > 0:
+        raise UsageError("--tolerance-scale must be positive")
+    rows = crossval(args.files, args.size, names, args.include, parse_options(args.option), args.images,
+                    progress=None if args.json else (lambda r: print(format_row(r), flush=True)),
+                    tolerance_scale=args.tolerance_scale)
+    failed = [r for r in rows if r.failed or (require_all and r.unavailable)]
+    if args.json:
+        print(json.dumps({"ok": not failed, "size": args.size, "tolerance_scale": args.tolerance_scale,
+                          "rows": [r.to_json() for r in rows]}, indent=2))
+    else:
+        dt = time.perf_counter() - t0
+        skipped = sum(r.verdict == "skip" for r in rows)
+        print(f"crossval: {len(rows)} rows in {dt:.1f} s, {len(failed)} failed, {skipped} skipped"
+              + (" (SHADERKIT_REQUIRE_ALL=1: a backend that can't start fails)" if require_all else ""))
+    return 1 if failed else 0

@@ -16,9 +16,10 @@ import time
 from pathlib import Path
 from typing import Any
 
+from shaderkit.commands.common import UsageError
 from shaderkit.diagnostics import Diagnostic, ShaderkitError, Span
 
-__all__ = ["cmd_render", "frame_paths", "parse_size", "register", "render_frames"]
+__all__ = ["cmd_render", "frame_paths", "parse_size", "register"]
 
 EPILOG = """\
 examples:
@@ -53,8 +54,6 @@ def register(subparsers: Any, common: Any = None, name: str = "render") -> None:
 
 
 def _usage(message: str) -> None:
-    from shaderkit.cli import UsageError
-
     raise UsageError(message)
 
 
@@ -74,35 +73,13 @@ def frame_paths(out: Path, n: int) -> list[Path]:
     return [out.with_name(f"{out.stem}_{i:04d}{out.suffix or '.png'}") for i in range(n)]
 
 
-def make_renderer(scene: Any, size: tuple[int, int], backend: str, msaa: int | None) -> Any:
-    if backend == "gl":
-        from shaderkit.render.gl import GlRenderer
-
-        return GlRenderer(scene, size, msaa)
-    from shaderkit.render.webgpu import WgpuRenderer
-
-    return WgpuRenderer(scene, size, msaa)
-
-
-def render_frames(scene: Any, size: tuple[int, int], times: list[float], backend: str = "gl",
-                  msaa: int | None = None) -> list[Any]:
-    """Top-down RGB8 pictures of `scene` at each time (the renderer is kept across frames, so
-    feedback targets carry over from one frame to the next)."""
-    from shaderkit.render.images import to_rgb8
-
-    r = make_renderer(scene, size, backend, msaa)
-    try:
-        return [to_rgb8(r.frame(t)) for t in times]
-    finally:
-        r.release()
-
-
 def _unavailable(message: str) -> ShaderkitError:
     return ShaderkitError([Diagnostic("E820", message, Span("<renderer>", 0, 0, 0, 0))])
 
 
 def cmd_render(args: argparse.Namespace) -> int:
     from shaderkit.files import output_folder_error, staged_folder
+    from shaderkit.render.frames import render_frames
     from shaderkit.render.images import write_gif, write_png
     from shaderkit.render.scene import load_scene
 

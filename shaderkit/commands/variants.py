@@ -36,7 +36,7 @@ constraints: module-level `requires(EXPR)` / `requires(CONDITION, REQUIREMENT)` 
 
 def register(subparsers: argparse._SubParsersAction, common: Callable[[argparse.ArgumentParser], None],
              name: str = "variants") -> None:
-    """Add the `variants` subcommand (called by `shaderkit.cli.build_parser`)."""
+    """Add the `variants` subcommand (called by `shaderkit.commands.main.build_parser`)."""
     p = subparsers.add_parser(name, help="build every reachable variant (manifest, cache, engine packages)",
                               formatter_class=argparse.RawDescriptionHelpFormatter, epilog=EPILOG)
     common(p)  # FILE..., -I, --option (here NAME=v1,v2: restrict to those values), --json

@@ -3,17 +3,18 @@
 `load_scene(path)` checks a scene (every mistake at its key and line); `GlRenderer` /
 `WgpuRenderer` draw its frames; `shaderkit render` is the command line. See docs/render.md.
 
-Nothing is imported eagerly: `shaderkit.cli` imports `shaderkit.render.command` for every
-command, and `shaderkit compile` should not pay for the renderer.
+Nothing is imported eagerly: `shaderkit compile` should not pay for the renderer. The command
+line is `shaderkit.commands.render`.
 """
 
 from __future__ import annotations
 
 from typing import Any
 
-__all__ = ["GlRenderer", "Scene", "WgpuRenderer", "load_scene", "parse_scene"]
+__all__ = ["GlRenderer", "Scene", "WgpuRenderer", "load_scene", "make_renderer", "parse_scene", "render_frames"]
 
-_HOME = {"GlRenderer": "gl", "WgpuRenderer": "webgpu", "Scene": "model", "load_scene": "scene", "parse_scene": "scene"}
+_HOME = {"GlRenderer": "gl", "WgpuRenderer": "webgpu", "Scene": "model", "load_scene": "scene", "parse_scene": "scene",
+         "make_renderer": "frames", "render_frames": "frames"}
 
 
 def __getattr__(name: str) -> Any:

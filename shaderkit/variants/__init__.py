@@ -3,7 +3,7 @@
     from shaderkit.variants import build_variants, VariantCache
     result = build_variants(shaderkit.load("fx.py"), targets=["glsl330", "wgsl"], cache=VariantCache())
 
-The names below are imported lazily, so `shaderkit.cli` can register the command cheaply.
+The names below are imported lazily. The command line is `shaderkit.commands.variants`.
 """
 
 from __future__ import annotations
@@ -15,7 +15,7 @@ _EXPORTS = {
     "EffectSource": "build", "BuildResult": "build", "SerialExecutor": "build",
     "VariantCache": "cache", "cache_key": "cache", "default_cache_dir": "cache",
     "VariantSpace": "space", "space_of": "space", "parse_expression": "space",
-    "package_files": "package", "Progress": "progress", "register": "command",
+    "package_files": "package", "Progress": "progress",
 }
 
 __all__ = sorted(_EXPORTS)

@@ -33,7 +33,7 @@ CACHE_FORMAT = "shaderkit-variant-cache/1"
 _PACKAGE_ROOT = Path(__file__).resolve().parent.parent  # shaderkit/
 # Parts of the package that decide nothing about emitted text, reflection or validation: they
 # may change without throwing the cache away (its own layout is versioned by CACHE_FORMAT).
-_NOT_COMPILER = ("runtime", "variants", "render", "cli.py", "crossval.py", "meshes.py")
+_NOT_COMPILER = ("runtime", "variants", "render", "commands", "crossval", "meshes.py")
 _DATA_DIRS = ("grammar", "targets")  # shipped data the compiler reads
 
 

@@ -100,7 +100,7 @@ def test_a_build_waits_for_the_one_holding_the_folder(tmp_path: Path) -> None:
 
     out = tmp_path / "out"
     with locked_folder(out):
-        p = subprocess.Popen([sys.executable, "-m", "shaderkit.cli", "compile", str(REPO / "library" / "fade.py"),
+        p = subprocess.Popen([sys.executable, "-m", "shaderkit", "compile", str(REPO / "library" / "fade.py"),
                               "-o", str(out), "-t", "wgsl"], cwd=REPO, env={**os.environ, "PYTHONPATH": str(REPO)},
                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         first = p.stderr.readline()  # (blocks until it says something)

@@ -29,7 +29,7 @@ pytestmark = pytest.mark.skipif(not hasattr(os, "killpg") or not Path("/proc/sel
 def start(*args: str) -> subprocess.Popen:
     env = {**os.environ, "PYTHONPATH": str(REPO)}
     # a session of its own: the SIGINT goes to its group, as a terminal's Ctrl-C does
-    return subprocess.Popen([sys.executable, "-m", "shaderkit.cli", *args], cwd=REPO, env=env, text=True,
+    return subprocess.Popen([sys.executable, "-m", "shaderkit", *args], cwd=REPO, env=env, text=True,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True)
 
 

@@ -28,7 +28,7 @@ LIBRARY = sorted(str(p) for p in (REPO / "library").glob("*.py"))
 
 def run_cli(*args: str) -> subprocess.CompletedProcess:
     env = {**os.environ, "PYTHONPATH": str(REPO)}
-    return subprocess.run([sys.executable, "-m", "shaderkit.cli", *args], capture_output=True, text=True,
+    return subprocess.run([sys.executable, "-m", "shaderkit", *args], capture_output=True, text=True,
                           env=env, cwd=REPO, timeout=300)
 
 

@@ -60,7 +60,7 @@ def _descendants(root: int) -> int:
 @pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="counts processes through /proc")
 def test_the_command_line_with_j_64_runs_a_handful_of_processes(tmp_path: Path, require_tool) -> None:
     require_tool("glslangValidator")
-    cmd = [sys.executable, "-m", "shaderkit.cli", "variants", str(REPO / "library" / "fade.py"), "-t", "glsl330",
+    cmd = [sys.executable, "-m", "shaderkit", "variants", str(REPO / "library" / "fade.py"), "-t", "glsl330",
            "-o", str(tmp_path / "out"), "--no-cache", "-j", "64"]
     p = subprocess.Popen(cmd, cwd=REPO, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     peak = 0

@@ -25,7 +25,7 @@ SCENE = str(REPO / "library" / "lab.toml")
 
 def run_cli(*args: str) -> subprocess.CompletedProcess:
     env = {**os.environ, "PYTHONPATH": str(REPO)}
-    return subprocess.run([sys.executable, "-m", "shaderkit.cli", *args], capture_output=True, text=True,
+    return subprocess.run([sys.executable, "-m", "shaderkit", *args], capture_output=True, text=True,
                           env=env, cwd=REPO, timeout=300)
 
 

@@ -49,7 +49,7 @@ def test_a_bom_in_the_file_and_in_an_imported_module_is_accepted(tmp_path: Path)
     compile((bom / "fx.py").read_bytes(), "fx.py", "exec")  # Python accepts it
     a, b = load(plain / "fx.py"), load(bom / "fx.py")
     assert [t.replace(str(bom), str(plain)) for t in texts(b)] == texts(a)  # (outputs name their source)
-    r = subprocess.run([sys.executable, "-m", "shaderkit.cli", "compile", str(bom / "fx.py"), "-o",
+    r = subprocess.run([sys.executable, "-m", "shaderkit", "compile", str(bom / "fx.py"), "-o",
                         str(tmp_path / "out"), "-t", "wgsl"], capture_output=True, text=True, cwd=REPO, timeout=120)
     assert r.returncode == 0, r.stderr
 

@@ -1,0 +1,30 @@
+"""Frames of a scene: the renderer for a backend, and the pictures it draws at given times."""
+
+from __future__ import annotations
+
+from typing import Any
+
+__all__ = ["make_renderer", "render_frames"]
+
+
+def make_renderer(scene: Any, size: tuple[int, int], backend: str, msaa: int | None) -> Any:
+    if backend == "gl":
+        from shaderkit.render.gl import GlRenderer
+
+        return GlRenderer(scene, size, msaa)
+    from shaderkit.render.webgpu import WgpuRenderer
+
+    return WgpuRenderer(scene, size, msaa)
+
+
+def render_frames(scene: Any, size: tuple[int, int], times: list[float], backend: str = "gl",
+                  msaa: int | None = None) -> list[Any]:
+    """Top-down RGB8 pictures of `scene` at each time (the renderer is kept across frames, so
+    feedback targets carry over from one frame to the next)."""
+    from shaderkit.render.images import to_rgb8
+
+    r = make_renderer(scene, size, backend, msaa)
+    try:
+        return [to_rgb8(r.frame(t)) for t in times]
+    finally:
+        r.release()
