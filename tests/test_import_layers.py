@@ -44,3 +44,16 @@ def test_an_upward_import_or_a_cycle_breaks_a_contract(tmp_path: Path, module: s
     r = lint(tmp_path)
     assert r.returncode == 1, r.stdout + r.stderr
     assert expected in r.stdout, r.stdout
+
+
+@pytest.mark.parametrize("package", ["shaderkit.crossval", "shaderkit.variants"])
+def test_every_lazy_export_is_the_object_even_after_its_submodules_are_imported(package: str) -> None:
+    """A submodule named like an export (`crossval.compare` the module vs `compare` the function)
+    would shadow the export once imported: every name must stay the object its module defines."""
+    import importlib
+
+    pkg = importlib.import_module(package)
+    for module in set(pkg._EXPORTS.values()):
+        importlib.import_module(f"{package}.{module}")
+    for name, module in pkg._EXPORTS.items():
+        assert getattr(pkg, name) is getattr(importlib.import_module(f"{package}.{module}"), name), name

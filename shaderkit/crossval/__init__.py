@@ -4,7 +4,7 @@
     rows = crossval(["library/crt.py"], size=64)      # Row per (effect, variant, entry, backend)
 
 One module per job: `inputs` (deterministic cases), `backends` (NumPy, OpenGL, WebGPU),
-`tolerance` (families per built-in), `compare` (verdicts and statistics), `report` (rows and
+`tolerance` (families per built-in), `comparison` (verdicts and statistics), `report` (rows and
 the table), `images` (--images), `run` (the loop). `shaderkit crossval` is
 `shaderkit.commands.crossval`.
 
@@ -23,7 +23,7 @@ _EXPORTS = {
     "crossval": "run", "Case": "inputs", "make_case": "inputs", "procedural_texture": "inputs",
     "Backend": "backends", "BackendError": "backends", "start_backends": "backends",
     "TOLERANCES": "tolerance", "Tolerance": "tolerance", "family_of": "tolerance",
-    "compare": "compare", "Row": "report", "write_images": "images",
+    "compare": "comparison", "Row": "report", "write_images": "images",
 }
 
 __all__ = ["BACKENDS", *sorted(_EXPORTS)]

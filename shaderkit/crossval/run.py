@@ -21,7 +21,7 @@ import numpy as np
 
 from shaderkit.crossval import BACKENDS
 from shaderkit.crossval.backends import Backend, BackendError, start_backends
-from shaderkit.crossval.compare import compare, nonfinite
+from shaderkit.crossval.comparison import compare, nonfinite
 from shaderkit.crossval.images import variant_tag, write_images
 from shaderkit.crossval.inputs import make_case
 from shaderkit.crossval.report import Row
