@@ -13,6 +13,7 @@ import json
 import sys
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any  # argparse's subparsers type is private (argparse._SubParsersAction)
 
 from shaderkit.diagnostics import Diagnostic, ShaderkitError, Span, render
 
@@ -34,7 +35,7 @@ constraints: module-level `requires(EXPR)` / `requires(CONDITION, REQUIREMENT)` 
 """
 
 
-def register(subparsers: argparse._SubParsersAction, common: Callable[[argparse.ArgumentParser], None],
+def register(subparsers: Any, common: Callable[[argparse.ArgumentParser], None],
              name: str = "variants") -> None:
     """Add the `variants` subcommand (called by `shaderkit.commands.main.build_parser`)."""
     p = subparsers.add_parser(name, help="build every reachable variant (manifest, cache, engine packages)",
