@@ -82,7 +82,7 @@ def site(tmp_path_factory) -> Path:
     root = tmp_path_factory.mktemp("site")
     t0 = time.perf_counter()
     # the packages exactly as a user makes them (no --target: --package builds what it needs)
-    cmd = [sys.executable, "-m", "shaderkit.cli", "variants", *(f"library/{e}.py" for e in EFFECTS),
+    cmd = [sys.executable, "-m", "shaderkit", "variants", *(f"library/{e}.py" for e in EFFECTS),
            "--package", "threejs,webgpu", "-o", str(root / "pkg"), "--no-cache", "--no-validate", "--json"]
     proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=600,
                           env={**os.environ, "PYTHONPATH": str(ROOT)})

@@ -10,7 +10,7 @@ from pathlib import Path
 
 from conftest import missing
 
-from shaderkit.cli import main
+from shaderkit.commands import main
 
 ROOT = Path(__file__).resolve().parents[2]
 THREE = ROOT / "tests" / "browser" / "node_modules" / "three"

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import pytest
 
-from shaderkit.cli import main
+from shaderkit.commands import main
 
 EFFECT = '''from shaderkit.lang import *
 

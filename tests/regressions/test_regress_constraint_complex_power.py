@@ -25,7 +25,7 @@ def fs() -> vec4:
 
 
 def shaderkit(*args: str) -> tuple[int, str]:
-    p = subprocess.run([sys.executable, "-c", "import sys; from shaderkit.cli import main; sys.exit(main())", *args],
+    p = subprocess.run([sys.executable, "-m", "shaderkit", *args],
                        capture_output=True, text=True, timeout=60)
     return p.returncode, p.stderr
 

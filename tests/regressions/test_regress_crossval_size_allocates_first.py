@@ -25,8 +25,8 @@ def test_an_oversize_crossval_is_refused_before_making_inputs() -> None:
     env.pop("SHADERKIT_RUN_MEMORY", None)
     before = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
     t0 = time.perf_counter()
-    # (not `-m shaderkit.cli`: run as __main__, its UsageError is a second class crossval can't raise)
-    cli = "import sys; from shaderkit.cli import main; sys.exit(main(sys.argv[1:]))"
+    # (main() called in-process, as the console script does)
+    cli = "import sys; from shaderkit.commands import main; sys.exit(main(sys.argv[1:]))"
     out = subprocess.run([sys.executable, "-c", cli, "crossval", str(ROOT / "library" / "fade.py"),
                           "--size", "20000", "--backend", "numpy"], capture_output=True, text=True, env=env,
                          timeout=300)
@@ -39,7 +39,7 @@ def test_an_oversize_crossval_is_refused_before_making_inputs() -> None:
 
 
 def test_the_limit_is_the_documented_variable(monkeypatch) -> None:
-    from shaderkit.cli import main
+    from shaderkit.commands import main
 
     monkeypatch.setenv("SHADERKIT_RUN_MEMORY", "1K")
     assert main(["crossval", str(ROOT / "library" / "fade.py"), "--size", "8", "--backend", "numpy"]) == 2

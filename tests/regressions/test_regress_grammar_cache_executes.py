@@ -123,7 +123,7 @@ def test_a_fresh_process_ignores_planted_pickles_at_every_old_cache_name(tmp_pat
     env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
     env |= {"PYTHONPATH": str(ROOT), "XDG_CACHE_HOME": str(tmp_path / "cache")}
     effect = ROOT / "bench" / "effects" / "lit_parallax150.py"
-    run = subprocess.run([sys.executable, "-m", "shaderkit.cli", "compile", str(effect), "--target", "glsl330",
+    run = subprocess.run([sys.executable, "-m", "shaderkit", "compile", str(effect), "--target", "glsl330",
                           "-o", str(tmp_path / "out")], capture_output=True, text=True, env=env, timeout=120)
     assert run.returncode == 0, run.stderr
     assert not marker.exists()

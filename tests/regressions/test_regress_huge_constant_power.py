@@ -33,7 +33,7 @@ def fs(v: V) -> vec4:
 
 def shaderkit(*args: str) -> tuple[int, str, float]:
     t0 = time.perf_counter()
-    p = subprocess.run([sys.executable, "-c", "import sys; from shaderkit.cli import main; sys.exit(main())", *args],
+    p = subprocess.run([sys.executable, "-m", "shaderkit", *args],
                        capture_output=True, text=True, timeout=60)
     return p.returncode, p.stderr, time.perf_counter() - t0
 

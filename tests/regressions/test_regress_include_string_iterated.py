@@ -16,7 +16,7 @@ from pathlib import Path
 import pytest
 
 from shaderkit.api import Effect, load, load_source
-from shaderkit.cli import main
+from shaderkit.commands import main
 from shaderkit.compiler import compile_file
 from shaderkit.diagnostics import ShaderkitError
 from shaderkit.variants.build import EffectSource

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import pytest
 
-from shaderkit.cli import main
+from shaderkit.commands import main
 from shaderkit.meshes import ObjError, load_obj
 
 TRI = "v 0 0 0\nv 1 0 0\nv 0 1 0\n"

@@ -19,7 +19,7 @@ from pathlib import Path
 import pytest
 from fuzz.bounded import bounded
 
-from shaderkit.cli import main
+from shaderkit.commands import main
 
 
 def bomb(w: int, h: int) -> bytes:

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import pytest
 
-from shaderkit.cli import main
+from shaderkit.commands import main
 
 TEXT = '[render]\nsize = [8, 8]\n\n[[objects]]\nmesh = "cube"\neffect = "library/standard.py"\n'
 

@@ -14,8 +14,8 @@ from pathlib import Path
 
 import pytest
 
-from shaderkit.cli import main
-from shaderkit.render.command import frame_paths, frame_pattern
+from shaderkit.commands import main
+from shaderkit.commands.render import frame_paths, frame_pattern
 
 TEXT = '[render]\nsize = [8, 8]\n\n[[objects]]\nmesh = "cube"\neffect = "library/standard.py"\n'
 

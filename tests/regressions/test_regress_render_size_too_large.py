@@ -14,7 +14,7 @@ from pathlib import Path
 
 import pytest
 
-from shaderkit.cli import main
+from shaderkit.commands import main
 
 TEXT = '[render]\nsize = {size}\n\n[[objects]]\nmesh = "cube"\neffect = "library/standard.py"\n'
 

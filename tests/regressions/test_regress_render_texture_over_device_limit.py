@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from shaderkit.cli import main
+from shaderkit.commands import main
 from shaderkit.diagnostics import ShaderkitError
 
 
@@ -46,7 +46,7 @@ def test_17000_pixel_png_is_E805(tmp_path: Path, capsys) -> None:
 
 @pytest.mark.parametrize("backend", ["gl", "wgsl"])
 def test_texture_past_the_device_limit_is_E821(tmp_path: Path, backend: str) -> None:
-    from shaderkit.render.command import make_renderer
+    from shaderkit.render.frames import make_renderer
     from shaderkit.render.model import TextureSource
     from shaderkit.render.scene import load_scene
 

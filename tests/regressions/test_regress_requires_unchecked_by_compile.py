@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from shaderkit.cli import main
+from shaderkit.commands import main
 
 EFFECT = '''from shaderkit.lang import *
 

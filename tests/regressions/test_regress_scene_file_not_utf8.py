@@ -14,7 +14,7 @@ from pathlib import Path
 
 import pytest
 
-from shaderkit.cli import main
+from shaderkit.commands import main
 
 TEXT = '[render]\nsize = [16, 16]\n\n[[objects]]\nmesh = "cube"\neffect = "library/standard.py"\n'
 

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from shaderkit.cli import main
+from shaderkit.commands import main
 
 SECRET = "root:x:0:0:TOPSECRET"
 

@@ -19,7 +19,7 @@ from pathlib import Path
 
 import pytest
 
-from shaderkit.cli import main
+from shaderkit.commands import main
 
 MAIN = '''class V(Varyings):
     position: vec4 = builtin.position

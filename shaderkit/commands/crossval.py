@@ -1,0 +1,99 @@
+"""`shaderkit crossval`: every entry point of every variant on every backend, against NumPy.
+
+    shaderkit crossval FILE... [--size N] [--json] [--images DIR] [--backend numpy,glsl,wgsl]
+                       [-I DIR] [--option NAME=VALUE]
+
+Exit status: 0 all pass, 1 any failure (a mismatch, NaN/Inf, a driver error, or a backend that
+could not start under SHADERKIT_REQUIRE_ALL=1), 2 a malformed command line. The run itself is
+`shaderkit.crossval`, imported only when the command runs (building the parser must not import
+NumPy and the runtimes).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import time
+from collections.abc import Callable
+from typing import Any
+
+from shaderkit.commands.common import UsageError, parse_options
+from shaderkit.crossval import BACKENDS
+from shaderkit.runtime.inputs import ShaderInputError
+
+__all__ = ["cmd_crossval", "register"]
+
+EPILOG = """\
+examples:
+  shaderkit crossval library/*.py                      # every variant, entry and backend at 64x64
+  shaderkit crossval library/crt.py --size 128 --images out/crt --json
+  shaderkit crossval fx.py --backend numpy,wgsl --option MODE=2
+
+verdicts: pass, FAIL (outside the tolerance), NaN (NaN/Inf in an output; never compared as a
+number), error (the driver rejected the shader), skip (backend or stage unavailable: the reason
+is given; SHADERKIT_REQUIRE_ALL=1 makes a backend that can't start a failure). Tolerances per
+built-in family are in docs/runtime.md.
+"""
+
+
+def register(subparsers: Any, common: Callable[[argparse.ArgumentParser], None], name: str = "crossval") -> None:
+    p = subparsers.add_parser(name, help="run every entry point on every backend and compare with NumPy",
+                              formatter_class=argparse.RawDescriptionHelpFormatter, epilog=EPILOG)
+    common(p)  # FILE..., -I, --option, --json
+    p.add_argument("--size", type=int, default=64, metavar="N",
+                   help="fragment grid N x N, vertex count N * N, compute grid N x N (default 64)")
+    p.add_argument("--backend", default=",".join(BACKENDS), metavar="LIST",
+                   help=f"comma-separated backends (default {','.join(BACKENDS)}); numpy is the reference")
+    p.add_argument("--images", metavar="DIR", default=None,
+                   help="write every output as PNG, and a heat map of the difference for each failure")
+    p.add_argument("--tolerance-scale", type=float, default=1.0, metavar="F",
+                   help="multiply every absolute tolerance by F (e.g. 4 on GPUs with 8-bit filtering weights)")
+    p.set_defaults(run=_run)
+
+
+def _run(args: argparse.Namespace) -> int:
+    if not args.images:
+        return cmd_crossval(args)
+    from shaderkit.files import staged_folder
+
+    # the images go to a staging folder and move into --images only when the run finished:
+    # a folder that can't take them is reported before any run, and a full disk, Ctrl-C or an
+    # error midway leaves none of them (OutputError: exit 1 with the path and the reason)
+    with staged_folder(args.images) as staging:
+        args.images = str(staging)
+        return cmd_crossval(args)
+
+
+def cmd_crossval(args: argparse.Namespace) -> int:
+    from shaderkit.crossval.report import HEADER, format_row
+    from shaderkit.crossval.run import crossval
+
+    names = [b.strip() for b in args.backend.split(",") if b.strip()]
+    unknown = [n for n in names if n not in BACKENDS]
+    if unknown or not names:
+        raise UsageError(f"--backend takes a comma-separated subset of {', '.join(BACKENDS)}; got {args.backend!r}")
+    if args.size < 2:
+        raise UsageError("--size must be at least 2")
+    require_all = os.environ.get("SHADERKIT_REQUIRE_ALL") == "1"
+    if not args.json:
+        print(HEADER)
+    t0 = time.perf_counter()
+    if not args.tolerance_scale > 0:
+        raise UsageError("--tolerance-scale must be positive")
+    try:
+        rows = crossval(args.files, args.size, names, args.include, parse_options(args.option), args.images,
+                        progress=None if args.json else (lambda r: print(format_row(r), flush=True)),
+                        tolerance_scale=args.tolerance_scale)
+    except ShaderInputError as exc:  # --size over the memory limit, found before allocating
+        raise UsageError(str(exc)) from None
+    failed = [r for r in rows if r.failed or (require_all and r.unavailable)]
+    if args.json:
+        print(json.dumps({"ok": not failed, "size": args.size, "tolerance_scale": args.tolerance_scale,
+                          "rows": [r.to_json() for r in rows]}, indent=2))
+    else:
+        dt = time.perf_counter() - t0
+        skipped = sum(r.verdict == "skip" for r in rows)
+        print(f"crossval: {len(rows)} rows in {dt:.1f} s, {len(failed)} failed, {skipped} skipped"
+              + (" (SHADERKIT_REQUIRE_ALL=1: a backend that can't start fails)" if require_all else ""))
+    return 1 if failed else 0
