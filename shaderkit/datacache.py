@@ -1,6 +1,6 @@
 """Data-only cache entries on disk: parsed JSON with a format version and a sha256, written atomically.
 
-Every on-disk cache of shaderkit's own (the variant cache, the render cache) stores its entries
+Every on-disk cache of shaderkit's own (the grammar table, the variant cache, the render cache) stores its entries
 through here, so that nothing in a cache folder is ever executed: an entry is read with
 `json.loads` (never unpickled, unmarshalled, imported or `exec`ed), then trusted only when its
 format (which names the layout and its version), its key and the sha256 of its payload all hold.
@@ -29,7 +29,7 @@ from typing import Any
 
 from shaderkit.files import write_atomically
 
-__all__ = ["ObjectCodec", "check_entry", "entry_bytes", "payload_bytes", "read_entry", "write_entry"]
+__all__ = ["ObjectCodec", "check_entry", "entry_bytes", "framed", "payload_bytes", "read_entry", "write_entry"]
 
 
 def payload_bytes(payload: object) -> bytes:
@@ -45,7 +45,11 @@ def _head(fmt: str, key: str, checksum: str) -> bytes:
 
 
 def entry_bytes(fmt: str, key: str, payload: object) -> bytes:
-    body = payload_bytes(payload)
+    return framed(fmt, key, payload_bytes(payload))
+
+
+def framed(fmt: str, key: str, body: bytes) -> bytes:
+    """The entry holding `body`, a payload already encoded (as `payload_bytes` writes it)."""
     return _head(fmt, key, hashlib.sha256(body).hexdigest()) + body + b"}"
 
 

@@ -1,26 +1,26 @@
 """The grammar's analysis as data the project owns: its terminals, its rules (with what lark
 would do with each rule's children) and its LALR table.
 
-lark takes ~1 s to analyse grammar/shaderkit.lark, so the result is kept in the cache folder,
-as JSON (parsed, never unpickled or executed): one header line naming the format, the lark
-version, the grammar's SHA-256 and the payload's SHA-256, then the payload. A file that fails
-any check (unreadable, another format, lark or grammar, a checksum or a shape that doesn't
-hold) is ignored and rebuilt; a new one is written atomically (a temporary renamed over it).
+lark takes ~1 s to analyse grammar/shaderkit.lark, so the result is kept in the cache folder
+as a `shaderkit.datacache` entry: JSON (parsed, never unpickled or executed) whose format names
+this layout, whose key names the lark version and the grammar's SHA-256, with the payload's
+SHA-256. A file that fails any check (unreadable, another format, lark or grammar, a checksum or
+a shape that doesn't hold) is ignored and rebuilt; a new one is written atomically.
 """
 
 from __future__ import annotations
 
 import hashlib
-import json
 import os
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
+from shaderkit import datacache
 from shaderkit.files import write_atomically
 
 FORMAT = 1
-_MAGIC = "shaderkit-grammar-table"
+FMT = f"shaderkit-grammar-table/{FORMAT}"  # the datacache format: this layout, this version
 
 
 @dataclass(frozen=True)
@@ -93,8 +93,13 @@ def cache_file(grammar_digest: str, cache_dir: Path | None = None) -> Path:
     return cache_dir / f"grammar-{grammar_digest[:16]}-table{FORMAT}.json"
 
 
+def key(lark_version: str, grammar_digest: str) -> str:
+    """What a table depends on besides its format: lark's analysis and the grammar's text."""
+    return f"lark {lark_version} grammar {grammar_digest}"
+
+
 def encode(table: GrammarTable, lark_version: str, grammar_digest: str) -> bytes:
-    payload = json.dumps({
+    return datacache.entry_bytes(FMT, key(lark_version, grammar_digest), {
         "terminals": [[t.name, t.kind, t.value, t.regexp, t.priority, t.max_width, list(t.flags)]
                       for t in table.terminals],
         "ignore": list(table.ignore),
@@ -103,23 +108,17 @@ def encode(table: GrammarTable, lark_version: str, grammar_digest: str) -> bytes
         "states": list(table.states),
         "start": table.start,
         "end": table.end,
-    }, separators=(",", ":"), ensure_ascii=True).encode("ascii")
-    header = f"{_MAGIC} {FORMAT} {lark_version} {grammar_digest} {hashlib.sha256(payload).hexdigest()}\n"
-    return header.encode("ascii") + payload
+    })
 
 
 def decode(data: bytes, lark_version: str, grammar_digest: str) -> GrammarTable:
     """The table in `data`, or BadTable: every field is checked for its type and range. (A
     regexp is compiled where the lexer is built, which falls back to lark's pipeline on an error:
     compiling each here too cost 7 ms of every start.)"""
-    head, sep, payload = data.partition(b"\n")
-    expected = f"{_MAGIC} {FORMAT} {lark_version} {grammar_digest} ".encode("ascii")
-    if not sep or not head.startswith(expected):
-        raise BadTable("another format, lark version or grammar")
-    if head[len(expected):].decode("ascii", "replace") != hashlib.sha256(payload).hexdigest():
-        raise BadTable("checksum")
+    raw, problem = datacache.check_entry(data, FMT, key(lark_version, grammar_digest))
+    if problem is not None:
+        raise BadTable(problem)
     try:
-        raw = json.loads(payload)
         return _checked(raw)
     except (ValueError, TypeError, KeyError, IndexError, RecursionError) as e:
         raise BadTable(f"shape: {e}") from None
@@ -180,4 +179,4 @@ def _checked(raw: dict) -> GrammarTable:
     return GrammarTable(tuple(terminals), ignore, tuple(rules), states, start, end)
 
 
-__all__ = ["BadTable", "GrammarTable", "Rule", "Terminal", "decode", "encode", "load"]
+__all__ = ["BadTable", "GrammarTable", "Rule", "Terminal", "decode", "encode", "key", "load"]

@@ -6,6 +6,7 @@ file (a pickle included) is ignored and rebuilt, and nothing in it executes."""
 from __future__ import annotations
 
 import hashlib
+import json
 import os
 import pickle
 import subprocess
@@ -14,6 +15,7 @@ from pathlib import Path
 
 import pytest
 
+from shaderkit import datacache
 from shaderkit.frontend import grammar_table, lark_adapter, parser
 from shaderkit.frontend.grammar_table import BadTable
 
@@ -78,9 +80,8 @@ def test_a_flipped_byte_is_ignored_and_the_file_rewritten(tmp_path: Path, at: in
 
 
 def _signed(payload: bytes) -> bytes:
-    """A hand-edited payload whose header checksum was recomputed to match."""
-    head = f"shaderkit-grammar-table {grammar_table.FORMAT} {lark_adapter.VERSION} {DIGEST} "
-    return (head + hashlib.sha256(payload).hexdigest() + "\n").encode() + payload
+    """A hand-edited payload whose entry checksum was recomputed to match."""
+    return datacache.framed(grammar_table.FMT, grammar_table.key(lark_adapter.VERSION, DIGEST), payload)
 
 
 @pytest.mark.parametrize("edit", [
@@ -92,7 +93,7 @@ def _signed(payload: bytes) -> bytes:
     lambda p: p.replace(b'"terminals":[["', b'"terminals":[["(?P<', 1),
 ])
 def test_an_edited_file_that_passes_the_checksum_is_still_checked(tmp_path: Path, edit) -> None:
-    payload = _good().split(b"\n", 1)[1]
+    payload = datacache.payload_bytes(json.loads(_good())["payload"])
     edited = edit(payload)
     assert edited != payload
     assert _rebuilt(tmp_path, _signed(edited)) == _good()
@@ -128,7 +129,7 @@ def test_a_fresh_process_ignores_planted_pickles_at_every_old_cache_name(tmp_pat
     assert run.returncode == 0, run.stderr
     assert not marker.exists()
     table = grammar_table.cache_file(DIGEST, cache).read_bytes()
-    assert table.startswith(b"shaderkit-grammar-table ")  # the planted file was replaced by a table
+    assert json.loads(table)["format"] == grammar_table.FMT  # the planted file was replaced by a table
     # (lark numbers the states differently from process to process: the terminals are the same)
     assert grammar_table.decode(table, lark_adapter.VERSION, DIGEST).terminals == parser._grammar().terminals
 
