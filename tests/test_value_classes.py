@@ -91,7 +91,8 @@ def _private_stdlib_uses(path: Path) -> list[str]:
     return found
 
 
-AREA = ["diagnostics.py", "passes.py", "frontend", "check", "ir/nodes.py", "ir/types.py", "ir/scalars.py"]
+# every module and package of shaderkit (issue 17: no module imports a private name of the standard library)
+AREA = sorted(p.name for p in (ROOT / "shaderkit").iterdir() if p.suffix == ".py" or (p / "__init__.py").is_file())
 
 
 @pytest.mark.parametrize("part", AREA)
