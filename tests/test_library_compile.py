@@ -262,7 +262,7 @@ def probe(v: Probe) -> vec4:
 """
 
 
-def test_hoskins_hashes_look_uniform(tmp_path: Path):
+def test_noise_hashes_look_uniform(tmp_path: Path):
     src = tmp_path / "probe.py"
     src.write_text(HASH_PROBE, encoding="utf-8")
     effect = shaderkit.load(src)

@@ -13,10 +13,27 @@ struct Px {
 in vec2 v_uv;
 layout(location = 0) out vec4 out_color;
 
+uvec2 noise_cell2(vec2 p) {
+    return uvec2(ivec2(floor(p)));
+}
+
+uvec2 noise_pcg2d(uvec2 v) {
+    v = v * 1664525u + 1013904223u;
+    v.x += v.y * 1664525u;
+    v.y += v.x * 1664525u;
+    v ^= v >> uvec2(16u, 16u);
+    v.x += v.y * 1664525u;
+    v.y += v.x * 1664525u;
+    v ^= v >> uvec2(16u, 16u);
+    return v;
+}
+
+float noise_unit24(uint h) {
+    return float(h >> 8u) * 5.9604645e-08;
+}
+
 float noise_hash12(vec2 p) {
-    vec3 p3 = fract(p.xyx * 0.1031);
-    p3 += dot(p3, p3.yzx + 33.33);
-    return fract((p3.x + p3.y) * p3.z);
+    return noise_unit24(noise_pcg2d(noise_cell2(p)).x);
 }
 
 vec3 palette_tone(palette_Swatch s, float x) {

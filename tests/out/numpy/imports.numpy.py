@@ -37,11 +37,31 @@ class Px(NamedTuple):
 # Helpers
 
 
+def noise_cell2(p):
+    """cell2(p: vec2) -> uvec2  [library/noise.py:83]"""
+    return np.floor(p).astype(np.int32).astype(np.uint32)
+
+
+def noise_pcg2d(v):
+    """pcg2d(v: uvec2) -> uvec2  [library/noise.py:54]"""
+    v = v * 1664525 + 1013904223
+    v = sk.set_components(v, (0,), v[..., 0] + v[..., 1] * 1664525)
+    v = sk.set_components(v, (1,), v[..., 1] + v[..., 0] * 1664525)
+    v = v ^ sk.shr(v, sk.uvec2(16, 16))
+    v = sk.set_components(v, (0,), v[..., 0] + v[..., 1] * 1664525)
+    v = sk.set_components(v, (1,), v[..., 1] + v[..., 0] * 1664525)
+    v = v ^ sk.shr(v, sk.uvec2(16, 16))
+    return v
+
+
+def noise_unit24(h):
+    """unit24(h: uint) -> float  [library/noise.py:101]"""
+    return (h >> 8).astype(np.float32) * 5.9604645e-08
+
+
 def noise_hash12(p):
-    """hash12(p: vec2) -> float  [library/noise.py:34]"""
-    p3 = sk.fract(p[..., [0, 1, 0]] * 0.1031)
-    p3 = sk.vadd(p3, sk.dot(p3, p3[..., [1, 2, 0]] + 33.33)[..., None])
-    return sk.fract((p3[..., 0] + p3[..., 1]) * p3[..., 2])
+    """hash12(p: vec2) -> float  [library/noise.py:111]"""
+    return noise_unit24(noise_pcg2d(noise_cell2(p))[..., 0])
 
 
 def palette_tone(s, x):

@@ -9,10 +9,28 @@ struct Px {
     @location(0) uv: vec2<f32>,
 }
 
+fn noise_cell2(p: vec2<f32>) -> vec2<u32> {
+    return vec2<u32>(vec2<i32>(floor(p)));
+}
+
+fn noise_pcg2d(v_in: vec2<u32>) -> vec2<u32> {
+    var v: vec2<u32> = v_in;
+    v = v * 1664525u + 1013904223u;
+    v.x = v.x + v.y * 1664525u;
+    v.y = v.y + v.x * 1664525u;
+    v = v ^ (v >> vec2<u32>(16u, 16u));
+    v.x = v.x + v.y * 1664525u;
+    v.y = v.y + v.x * 1664525u;
+    v = v ^ (v >> vec2<u32>(16u, 16u));
+    return v;
+}
+
+fn noise_unit24(h: u32) -> f32 {
+    return f32(h >> 8u) * 5.9604645e-08;
+}
+
 fn noise_hash12(p: vec2<f32>) -> f32 {
-    var p3: vec3<f32> = fract(p.xyx * 0.1031);
-    p3 = p3 + dot(p3, p3.yzx + 33.33);
-    return fract((p3.x + p3.y) * p3.z);
+    return noise_unit24(noise_pcg2d(noise_cell2(p)).x);
 }
 
 fn palette_tone(s: palette_Swatch, x: f32) -> vec3<f32> {
