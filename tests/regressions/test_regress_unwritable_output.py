@@ -23,9 +23,16 @@ FADE = str(REPO / "library" / "fade.py")
 SCENE = str(REPO / "library" / "lab.toml")
 
 
-def run_cli(*args: str) -> subprocess.CompletedProcess:
+# Root writes into a 0555 folder anyway (CAP_DAC_OVERRIDE): for the read-only cases the command
+# runs without those capabilities, as an ordinary user's would (util-linux's setpriv).
+_AS_A_USER = ["setpriv", "--inh-caps=-dac_override,-dac_read_search",
+              "--bounding-set=-dac_override,-dac_read_search"]
+
+
+def run_cli(*args: str, as_a_user: bool = False) -> subprocess.CompletedProcess:
     env = {**os.environ, "PYTHONPATH": str(REPO)}
-    return subprocess.run([sys.executable, "-m", "shaderkit", *args], capture_output=True, text=True,
+    prefix = _AS_A_USER if as_a_user and os.geteuid() == 0 else []
+    return subprocess.run([*prefix, sys.executable, "-m", "shaderkit", *args], capture_output=True, text=True,
                           env=env, cwd=REPO, timeout=300)
 
 
@@ -81,26 +88,13 @@ def test_output_name_too_long(tmp_path: Path, command: str) -> None:
     assert snapshot(tmp_path) == before
 
 
-def permissions_enforced(folder: Path) -> bool:
-    """False for root with CAP_DAC_OVERRIDE, which writes into a 0555 folder anyway. (To run
-    these as root: `setpriv --inh-caps=-dac_override --bounding-set=-dac_override pytest ...`)"""
-    try:
-        (folder / "probe").touch()
-    except PermissionError:
-        return True
-    (folder / "probe").unlink()
-    return False
-
-
 @pytest.mark.parametrize("command", ["compile", "variants", "crossval --images", "render -o"])
 def test_output_in_a_read_only_folder(tmp_path: Path, command: str) -> None:
     ro = tmp_path / "ro"
     ro.mkdir()
     ro.chmod(0o555)
     try:
-        if not permissions_enforced(ro):
-            pytest.skip("this user ignores folder permissions (root); the cases above cover root")
-        r = run_cli(*commands(str(ro / "out"))[command])
+        r = run_cli(*commands(str(ro / "out"))[command], as_a_user=True)
         check_refused(r, str(ro), "Permission denied")
         assert list(ro.iterdir()) == []
     finally:
