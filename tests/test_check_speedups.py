@@ -227,7 +227,7 @@ def _names_in_field_order(e) -> list[str]:
 
 def test_the_name_scan_notes_reads_in_order() -> None:
     """`_Scan._reads` pushes each node's children last-first: they must pop first-first."""
-    from shaderkit.check.functions import _Scan
+    from shaderkit.check.scope import _Scan
     from shaderkit.frontend.parser import parse_module
 
     src = ("def f(a: float) -> float:\n"

@@ -13,7 +13,9 @@ from dataclasses import dataclass
 
 from shaderkit.check import fold as F
 from shaderkit.check.builtins import BUILTIN_CONSTANTS, BUILTINS
-from shaderkit.check.functions import ConstContext, Spec, check_entry, check_unreached_helpers
+from shaderkit.check.context import Spec
+from shaderkit.check.exprs import ConstContext
+from shaderkit.check.functions import check_entry, check_unreached_helpers
 from shaderkit.check.symbols import (
     SPECIAL_NAMES,
     STAGE_BUILTINS,
