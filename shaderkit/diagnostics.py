@@ -117,3 +117,11 @@ def render(d: Diagnostic, sources: dict[str, str] | None = None) -> str:
 
 def render_all(diags: list[Diagnostic], sources: dict[str, str] | None) -> str:
     return "\n\n".join(render(d, sources) for d in diags)
+
+
+def suggest(name: str, candidates) -> str | None:
+    """A did-you-mean hint: the closest of `candidates` to a misspelt `name`, if one is close."""
+    import difflib  # (only a misspelling pays for it: not every start)
+
+    close = difflib.get_close_matches(name, list(candidates), n=1, cutoff=0.6)
+    return f"did you mean `{close[0]}`?" if close else None

@@ -30,7 +30,7 @@ from shaderkit.check.symbols import (
     TextureSym,
     TypeSym,
 )
-from shaderkit.diagnostics import DiagnosticSink, ShaderkitError, Span
+from shaderkit.diagnostics import DiagnosticSink, ShaderkitError, Span, suggest
 from shaderkit.frontend import ast
 from shaderkit.frontend.modules import ModuleInfo, ModuleSet
 from shaderkit.ir import layout
@@ -57,13 +57,6 @@ WRAPS = ("repeat", "clamp", "mirror")
 BLENDS = ("opaque", "alpha", "additive", "premultiplied")
 CULLS = ("none", "back", "front")
 QUEUES = ("background", "geometry", "transparent", "overlay")
-
-
-def suggest(name: str, candidates) -> str | None:
-    import difflib
-
-    close = difflib.get_close_matches(name, list(candidates), n=1, cutoff=0.6)
-    return f"did you mean `{close[0]}`?" if close else None
 
 
 def snake(name: str) -> str:

@@ -20,7 +20,7 @@ from shaderkit.check.symbols import (
     TextureSym,
     TypeSym,
 )
-from shaderkit.diagnostics import Span
+from shaderkit.diagnostics import Span, suggest
 from shaderkit.frontend import ast
 from shaderkit.frontend.modules import ModuleInfo
 from shaderkit.ir import nodes as ir
@@ -260,8 +260,6 @@ class ExprContext:
             f = t.field(attr)
             if f is None:
                 names = [x.name for x in t.fields]
-                from shaderkit.check.checker import suggest
-
                 self.bail("E044", f"`{t.name}` has no field `{attr}`", attr_span,
                           suggest(attr, names) or "fields: " + ", ".join(names))
             return ir.FieldAccess(base, attr, f.type, span)
@@ -661,8 +659,6 @@ class ExprContext:
         for kw in e.keywords:
             f = t.field(kw.name)
             if f is None:
-                from shaderkit.check.checker import suggest
-
                 self.bail("E044", f"`{name}` has no field `{kw.name}`", kw.span,
                           suggest(kw.name, names) or "fields: " + ", ".join(names))
                 raise AssertionError

@@ -13,7 +13,7 @@ from shaderkit.check.symbols import (
     FuncSym,
     SpecialSym,
 )
-from shaderkit.diagnostics import Span
+from shaderkit.diagnostics import Span, suggest
 from shaderkit.frontend import ast
 from shaderkit.ir import nodes as ir
 from shaderkit.ir.types import (
@@ -115,8 +115,6 @@ class FunctionChecker(ExprContext):
         pnames = [p[0] for p in params]
         for kw in e.keywords:
             if kw.name not in pnames:
-                from shaderkit.check.checker import suggest
-
                 self.bail("E052", f"`{sym.decl.name}` has no parameter `{kw.name}`", kw.span,
                           suggest(kw.name, pnames))
             if kw.name in given:
