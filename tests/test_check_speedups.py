@@ -5,7 +5,7 @@
 - `_resolve_numeric` reads the arguments in one pass: every rule keeps its message and order.
 - `f32` tests the float32 range once before packing: the same results as rounding through
   `struct` with NaN, infinities and the overflow threshold handled first.
-- `_Scan._reads` keeps each node's children last-first and pushes them as they are: the names
+- `Scan._reads` keeps each node's children last-first and pushes them as they are: the names
   must come out in the order of a plain walk over the fields.
 """
 
@@ -226,14 +226,14 @@ def _names_in_field_order(e) -> list[str]:
 
 
 def test_the_name_scan_notes_reads_in_order() -> None:
-    """`_Scan._reads` pushes each node's children last-first: they must pop first-first."""
-    from shaderkit.check.scope import _Scan
+    """`Scan._reads` pushes each node's children last-first: they must pop first-first."""
+    from shaderkit.check.scope import Scan
     from shaderkit.frontend.parser import parse_module
 
     src = ("def f(a: float) -> float:\n"
            "    return g(a, b[c].x, -d, e and f2 or g2, h < i <= j, k if l else m, n @ o, w=p, z=q + r)\n")
     ret = parse_module(src, "t.py").body[0].body[0]
-    scan = _Scan()
+    scan = Scan()
     scan.block([ret], ())
     assert list(scan.refs) == _names_in_field_order(ret.value) == [  # (dicts keep first insertion order)
         "a", "b", "c", "d", "e", "f2", "g2", "h", "i", "j", "l", "k", "m", "n", "o", "p", "q", "r"]

@@ -50,7 +50,7 @@ RESERVED_LOCALS = frozenset(BUILTINS) | {
 }
 INT32_MIN, INT32_MAX, UINT32_MAX = -(1 << 31), (1 << 31) - 1, (1 << 32) - 1
 
-_BINOPS = {
+BINOPS = {
     "+": ir.BinaryOp.ADD, "-": ir.BinaryOp.SUB, "*": ir.BinaryOp.MUL, "/": ir.BinaryOp.DIV,
     "//": ir.BinaryOp.FLOOR_DIV, "%": ir.BinaryOp.FLOOR_MOD, "**": ir.BinaryOp.POW, "@": ir.BinaryOp.MATMUL,
     "&": ir.BinaryOp.BIT_AND, "|": ir.BinaryOp.BIT_OR, "^": ir.BinaryOp.BIT_XOR, "<<": ir.BinaryOp.SHL,
@@ -63,7 +63,7 @@ _OPWORDS = {"+": "add", "-": "subtract", "*": "multiply", "/": "divide", "//": "
             "<<": "shift", ">>": "shift"}
 
 
-class _Bail(Exception):
+class Bail(Exception):
     """Abandons the current expression after its error was reported."""
 
 
@@ -72,14 +72,14 @@ def _short(text: str, keep: int = 24) -> str:
     return text if len(text) <= keep else f"{text[:keep // 2]}...{text[-keep // 2:]} ({len(text)} characters)"
 
 
-def _is_int_literal(e: ir.Expr) -> bool:
+def is_int_literal(e: ir.Expr) -> bool:
     return isinstance(e, ir.Literal) and e.type == INT
 
 
-_NOT_NUMERIC = (None, Kind.BOOL)  # what `_kind` gives for a type that is not `is_numeric`
+_NOT_NUMERIC = (None, Kind.BOOL)  # what `kind_of` gives for a type that is not `is_numeric`
 
 
-def _kind(t: Type) -> Kind | None:
+def kind_of(t: Type) -> Kind | None:
     if isinstance(t, (Scalar, Vector)):
         return t.kind
     if isinstance(t, Matrix):
@@ -115,13 +115,13 @@ class ExprContext:
 
     def bail(self, code: str, msg: str, span: Span, hint: str | None = None):
         self.err(code, msg, span, hint)
-        raise _Bail
+        raise Bail
 
     def expr(self, e: ast.Expr) -> ir.Expr | None:
         """The IR of `e`, or None after its errors were reported."""
         try:
             return self.check(e)
-        except _Bail:
+        except Bail:
             return None
         except F.FoldError as fe:
             self.err("E060", str(fe), e.span)
@@ -144,18 +144,18 @@ class ExprContext:
     def coerce(self, v: ir.Expr, want: Type, span: Span, what: str = "value") -> ir.Expr | None:
         try:
             return self._coerce(v, want, span, what)
-        except _Bail:
+        except Bail:
             return None
 
     def _coerce(self, v: ir.Expr, want: Type, span: Span, what: str = "value") -> ir.Expr:
         if v.type == want:
             return v
-        if _is_int_literal(v):
+        if is_int_literal(v):
             adapted = self._adapt_literal(v, want)
             if adapted is not None:
                 return adapted
         hint = None
-        if _kind(want) is Kind.FLOAT and _kind(v.type) in (Kind.INT, Kind.UINT) and _width(v.type) == _width(want):
+        if kind_of(want) is Kind.FLOAT and kind_of(v.type) in (Kind.INT, Kind.UINT) and _width(v.type) == _width(want):
             hint = f"convert explicitly: `{want}(...)`"
         elif isinstance(want, Vector) and isinstance(v.type, Scalar) and v.type.kind == want.kind:
             hint = f"make a vector: `{want}(x)`"
@@ -176,12 +176,12 @@ class ExprContext:
         """An int literal next to a float/uint operand takes that operand's kind."""
         if a.__class__ is not ir.Literal and b.__class__ is not ir.Literal:
             return a, b  # (the usual case, for every operator: two calls less)
-        if _is_int_literal(a):  # (then a's kind is int: b can't adapt to it)
-            kb = _kind(b.type)
+        if is_int_literal(a):  # (then a's kind is int: b can't adapt to it)
+            kb = kind_of(b.type)
             if kb in (Kind.FLOAT, Kind.UINT):
                 a = self._adapt_literal(a, Scalar(kb)) or a  # type: ignore[arg-type]
-        elif _is_int_literal(b):
-            ka = _kind(a.type)
+        elif is_int_literal(b):
+            ka = kind_of(a.type)
             if ka in (Kind.FLOAT, Kind.UINT):
                 b = self._adapt_literal(b, Scalar(ka)) or b  # type: ignore[arg-type]
         return a, b
@@ -228,12 +228,12 @@ class ExprContext:
 
     def symbol_value(self, sym, e: ast.Name) -> ir.Expr:
         if isinstance(sym, ConstSym):
-            return _respan(sym.expr, e.span)
+            return respan(sym.expr, e.span)
         if isinstance(sym, OptionSym):
-            return _respan(sym.expr, e.span)
+            return respan(sym.expr, e.span)
         if sym is None:
             self.c.unknown_name(self.mod, e.id, e.span, self.local_names())
-            raise _Bail
+            raise Bail
         if isinstance(sym, TextureSym):
             self.resource_nodes += 1
             return ir.TextureRef(sym.name, TEXTURE, e.span)
@@ -335,10 +335,10 @@ class ExprContext:
                 self.bail("E046", f"unary `+` needs a number, found `{t}`", e.span)
             return v
         if e.op == "-":
-            if not t.is_numeric or _kind(t) is Kind.UINT:
+            if not t.is_numeric or kind_of(t) is Kind.UINT:
                 self.bail("E046", f"can't negate `{t}`", e.span)
             return F.fold(ir.Unary(ir.UnaryOp.NEG, v, t, e.span))
-        if _kind(t) not in (Kind.INT, Kind.UINT) or isinstance(t, Matrix):
+        if kind_of(t) not in (Kind.INT, Kind.UINT) or isinstance(t, Matrix):
             self.bail("E046", f"`~` needs an int or uint, found `{t}`", e.span)
         return F.fold(ir.Unary(ir.UnaryOp.BIT_NOT, v, t, e.span))
 
@@ -397,7 +397,7 @@ class ExprContext:
             return self._power(a, b, span, op_span)
         if op == "@":
             return self._matmul(a, b, span, op_span)
-        ka, kb = _kind(ta), _kind(tb)
+        ka, kb = kind_of(ta), kind_of(tb)
         if ka in _NOT_NUMERIC or kb in _NOT_NUMERIC:  # (`is_numeric`, from the kinds needed anyway)
             bad = ta if ka in _NOT_NUMERIC else tb
             hint = "use `and` / `or` for bools" if bad == BOOL and op in "&|" else None
@@ -422,7 +422,7 @@ class ExprContext:
                                                                              else (count,))):
                     self.bail("E048", f"the shift count of `{op}` must be 0 to 31, found {count}", b.span)
             a, b = self._splat(a, rt), self._splat(b, rt)
-            return F.fold(ir.Binary(_BINOPS[op], a, b, rt, span))
+            return F.fold(ir.Binary(BINOPS[op], a, b, rt, span))
         if op == "/":
             if ka in (Kind.INT, Kind.UINT):
                 # Python's `/` is true division: ints become floats
@@ -433,7 +433,7 @@ class ExprContext:
             return F.fold(ir.Binary(ir.BinaryOp.DIV, a, b, rt, span))
         if op in ("//", "%"):
             a, b = self._splat(a, rt), self._splat(b, rt)
-        return F.fold(ir.Binary(_BINOPS[op], a, b, rt, span))
+        return F.fold(ir.Binary(BINOPS[op], a, b, rt, span))
 
     def _splat(self, v: ir.Expr, t: Type) -> ir.Expr:
         if v.type == t:
@@ -448,11 +448,11 @@ class ExprContext:
             self.bail("E049", f"`*` between `{ta}` and `{tb}` is component-wise in Python and ambiguous here",
                       op_span, "did you mean `@`? (the matrix product)")
         if ma and mb and ta == tb and op in "+-":
-            return F.fold(ir.Binary(_BINOPS[op], a, b, ta, span))
+            return F.fold(ir.Binary(BINOPS[op], a, b, ta, span))
         scalar = tb if ma else ta
         mat = ta if ma else tb
         if scalar == FLOAT and (op == "*" or (op == "/" and ma)):
-            return F.fold(ir.Binary(_BINOPS[op], a, b, mat, span))
+            return F.fold(ir.Binary(BINOPS[op], a, b, mat, span))
         self.bail("E049", f"can't {_OPWORDS[op]} `{ta}` and `{tb}`", op_span,
                   "matrices support +, - with a matrix of the same size, * and / by a float, and @")
         raise AssertionError
@@ -475,7 +475,7 @@ class ExprContext:
     def _power(self, a: ir.Expr, b: ir.Expr, span: Span, op_span: Span) -> ir.Expr:
         ta, tb = a.type, b.type
         bv = F.value_of(b)
-        if _kind(ta) in (Kind.INT, Kind.UINT) and _kind(tb) in (Kind.INT, Kind.UINT):
+        if kind_of(ta) in (Kind.INT, Kind.UINT) and kind_of(tb) in (Kind.INT, Kind.UINT):
             av = F.value_of(a)
             if av is not None and bv is not None and isinstance(ta, Scalar) and int(bv) >= 0:
                 base, exp = int(av), int(bv)
@@ -488,7 +488,7 @@ class ExprContext:
                 return ir.Literal(r, ta, span)
             self.bail("E048", f"`**` needs float operands, found `{ta}` and `{tb}`", op_span,
                       "convert with `float(...)`")
-        if _kind(ta) is not Kind.FLOAT or _kind(tb) is not Kind.FLOAT or isinstance(ta, Matrix) \
+        if kind_of(ta) is not Kind.FLOAT or kind_of(tb) is not Kind.FLOAT or isinstance(ta, Matrix) \
                 or isinstance(tb, Matrix):
             self.bail("E048", f"`**` needs float operands, found `{ta}` and `{tb}`", op_span,
                       "convert with `float(...)`" if ta.is_numeric and tb.is_numeric else None)
@@ -544,7 +544,7 @@ class ExprContext:
             self.bail("E051", where or f"`{name}(...)` is only allowed at module level", e.span)
         if sym is None:
             self.c.unknown_name(self.mod, name, e.func.span, self.local_names())
-            raise _Bail
+            raise Bail
         self.bail("E051", f"`{name}` is not a function", e.func.span)
         raise AssertionError
 
@@ -589,7 +589,7 @@ class ExprContext:
                 self.bail("E053", f"`{t}(...)` can't take a `{vt}`", src.span)
             w = _width(vt)
             if vt.kind is not t.kind:
-                if _is_int_literal(v) and t.kind is Kind.FLOAT:
+                if is_int_literal(v) and t.kind is Kind.FLOAT:
                     v = self._adapt_literal(v, FLOAT)  # type: ignore[assignment]
                 else:
                     # constructors convert, as in GLSL: vec3(i, 0.0, 0.0) reads naturally
@@ -616,7 +616,7 @@ class ExprContext:
             return F.to_ir(F.zeros(t), t, e.span)
         if len(args) == 1:
             v = args[0]
-            if _is_int_literal(v):
+            if is_int_literal(v):
                 v = self._adapt_literal(v, FLOAT)  # type: ignore[assignment]
             if v.type == FLOAT:
                 out = ir.Construct(t, (v,), e.span)
@@ -629,7 +629,7 @@ class ExprContext:
         col = t.column
         coerced = []
         for v, src in zip(args, e.args, strict=True):
-            if _is_int_literal(v):
+            if is_int_literal(v):
                 v = self._adapt_literal(v, FLOAT)  # type: ignore[assignment]
             coerced.append((v, src))
         if len(coerced) == n and all(v.type == col for v, _ in coerced):
@@ -681,7 +681,7 @@ class ExprContext:
         if b.fragment_only:
             self.fragment_only(b.name, e.span)
         try:
-            r = resolve(b, [a.type for a in args], [_is_int_literal(a) for a in args])
+            r = resolve(b, [a.type for a in args], [is_int_literal(a) for a in args])
         except ResolveError as re:
             span = e.args[re.arg].span if re.arg is not None and re.arg < len(e.args) else e.span
             self.bail("E055", re.message, span, re.hint)
@@ -697,9 +697,9 @@ class ExprContext:
             if a.type == want:  # the usual case: nothing to splat, adapt or convert
                 coerced.append(a)
                 continue
-            if isinstance(want, Vector) and isinstance(a.type, Scalar) or (_is_int_literal(a) and isinstance(
+            if isinstance(want, Vector) and isinstance(a.type, Scalar) or (is_int_literal(a) and isinstance(
                     want, Vector)):
-                if _is_int_literal(a):
+                if is_int_literal(a):
                     a = self._adapt_literal(a, want.scalar) or a
                 a = self._splat(a, want)
             coerced.append(self._coerce(a, want, span, f"argument {i + 1} of `{b.name}`"))
@@ -713,12 +713,12 @@ class ExprContext:
         raise AssertionError
 
 
-def _respan(e: ir.Expr, span: Span) -> ir.Expr:
+def respan(e: ir.Expr, span: Span) -> ir.Expr:
     """A constant's folded value, re-located at the place that names it."""
     if isinstance(e, ir.Literal):
         return ir.Literal(e.value, e.type, span)
     if isinstance(e, ir.Construct):
-        return ir.Construct(e.type, tuple(_respan(a, span) for a in e.args), span)
+        return ir.Construct(e.type, tuple(respan(a, span) for a in e.args), span)
     return e
 
 

@@ -7,9 +7,9 @@ parameters (`Spec`), so no IR function takes a texture or a uniform block.
 from __future__ import annotations
 
 from shaderkit.check.context import Spec
-from shaderkit.check.exprs import _kind
-from shaderkit.check.flow import _drop_dead, _terminates
-from shaderkit.check.scope import _Var
+from shaderkit.check.exprs import kind_of
+from shaderkit.check.flow import drop_dead, terminates
+from shaderkit.check.scope import Var
 from shaderkit.check.statements import FunctionChecker
 from shaderkit.check.symbols import (
     FuncSym,
@@ -30,10 +30,10 @@ from shaderkit.ir.walk import resources
 
 
 def _finish_body(fc: FunctionChecker, body: list[ir.Stmt], name: str, span: Span, errors_before: int) -> list[ir.Stmt]:
-    body = _drop_dead(body)
+    body = drop_dead(body)
     # a dropped, broken statement may have been the return
     clean = len(fc.c.sink.items) == errors_before and not fc.had_errors
-    if clean and not isinstance(fc.return_type, VoidType) and not _terminates(body):
+    if clean and not isinstance(fc.return_type, VoidType) and not terminates(body):
         fc.err("E070", f"`{name}` can reach its end without returning a `{fc.return_type}`", span,
                "add a `return` at the end")
     return body
@@ -68,17 +68,17 @@ def _check_helper(c, spec: Spec) -> None:
     params: list[ir.Param] = []
     for pname, ptype, _, pspan in sym.params:
         if pname in spec.bindings:
-            fc.vars[pname] = _Var(ptype, pname, readonly="binding")
+            fc.vars[pname] = Var(ptype, pname, readonly="binding")
             continue
         if isinstance(ptype, TextureType) or (isinstance(ptype, StructType) and ptype.kind is StructKind.UNIFORMS):
             # checked without a binding (a helper nobody calls): bind a stand-in
             placeholder = ir.TextureRef(pname, TEXTURE, pspan) if isinstance(ptype, TextureType) else \
                 ir.UniformRef(ptype.name, ptype, pspan)
             spec.bindings[pname] = placeholder
-            fc.vars[pname] = _Var(ptype, pname, readonly="binding")
+            fc.vars[pname] = Var(ptype, pname, readonly="binding")
             continue
         local = fc.fresh_local(pname)
-        fc.vars[pname] = _Var(ptype, local)
+        fc.vars[pname] = Var(ptype, local)
         fc.use_struct(ptype)
         params.append(ir.Param(local, ptype, pspan))
     fc.use_struct(sym.return_type)
@@ -126,7 +126,7 @@ def check_entry(c, sym: FuncSym) -> ir.EntryPoint | None:
         if isinstance(ptype, StructType) and ptype.kind is StructKind.UNIFORMS:
             ref = ir.UniformRef(ptype.name, ptype, pspan)
             spec.bindings[pname] = ref
-            fc.vars[pname] = _Var(ptype, pname, readonly="binding")
+            fc.vars[pname] = Var(ptype, pname, readonly="binding")
             if ptype.name not in spec.uniforms:
                 spec.uniforms.append(ptype.name)
             continue
@@ -138,7 +138,7 @@ def check_entry(c, sym: FuncSym) -> ir.EntryPoint | None:
                 c.error("E072", "vertex Attributes can't hold builtins", pspan)
                 ok = False
             stage_input = ir.StageInput(pname, ptype, pspan)
-            fc.vars[pname] = _Var(ptype, pname, readonly="stage")
+            fc.vars[pname] = Var(ptype, pname, readonly="stage")
             fc.local_taken.add(pname)
             continue
         what = {StructKind.ATTRIBUTES: "an Attributes struct", StructKind.VARYINGS: "a Varyings struct"}[want_input]
@@ -158,7 +158,7 @@ def check_entry(c, sym: FuncSym) -> ir.EntryPoint | None:
                     sym.decl.returns.span if sym.decl.returns else sym.decl.name_span)
             ok = False
     else:
-        if not isinstance(rt, (Scalar, Vector)) or _kind(rt) is Kind.BOOL:
+        if not isinstance(rt, (Scalar, Vector)) or kind_of(rt) is Kind.BOOL:
             c.error("E073", f"a @compute entry point returns a number or a numeric vector, not `{rt}`",
                     sym.decl.returns.span if sym.decl.returns else sym.decl.name_span)
             ok = False

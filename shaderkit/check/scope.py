@@ -1,4 +1,4 @@
-"""Python's function-wide scoping: where each local is declared (`_Scan`), and a local's state."""
+"""Python's function-wide scoping: where each local is declared (`Scan`), and a local's state."""
 
 from __future__ import annotations
 
@@ -14,7 +14,7 @@ from shaderkit.ir.types import (
 
 
 @dataclass
-class _Var:
+class Var:
     type: Type | None
     name: str  # the IR name
     declare: ir.Declare | None = None
@@ -33,7 +33,7 @@ class _Ref(NamedTuple):
     stmt: ast.Stmt
 
 
-class _Scan:
+class Scan:
     """Finds, for each local name, where Python's function scoping wants it declared."""
 
     def __init__(self) -> None:
@@ -115,7 +115,7 @@ _AST_CHILDREN_LAST_FIRST: dict[type, Callable[[Any], list[ast.Expr]]] = {
 }
 
 
-def _common_prefix(paths: list[tuple]) -> tuple:
+def common_prefix(paths: list[tuple]) -> tuple:
     first = paths[0]
     n = len(first)
     for p in paths[1:]:

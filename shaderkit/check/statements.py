@@ -7,8 +7,8 @@ from __future__ import annotations
 
 from shaderkit.check import fold as F
 from shaderkit.check.context import Spec
-from shaderkit.check.exprs import _BINOPS, RESERVED_LOCALS, ExprContext, _Bail, _is_int_literal, _respan
-from shaderkit.check.scope import _common_prefix, _Scan, _Var
+from shaderkit.check.exprs import BINOPS, RESERVED_LOCALS, Bail, ExprContext, is_int_literal, respan
+from shaderkit.check.scope import Scan, Var, common_prefix
 from shaderkit.check.symbols import (
     FuncSym,
     SpecialSym,
@@ -39,7 +39,7 @@ class FunctionChecker(ExprContext):
         self.spec = spec or Spec(sym, {}, sym.ir_name)
         self.sym = sym
         self.stage = stage  # the entry's stage, None for helpers
-        self.vars: dict[str, _Var] = {}
+        self.vars: dict[str, Var] = {}
         self.loop_depth = 0
         self.return_type = sym.return_type
         self.entry_input = entry_input
@@ -66,13 +66,13 @@ class FunctionChecker(ExprContext):
         if v is not None:
             if v.type is None:
                 if v.poisoned:
-                    raise _Bail
+                    raise Bail
                 self.bail("E057", f"`{e.id}` is used before it is assigned", e.span)
             if isinstance(v.type, TextureType) or v.readonly == "binding":
                 bound = self.spec.bindings.get(e.id)
                 assert bound is not None
                 self.resource_nodes += 1
-                return _respan(bound, e.span) if not isinstance(bound, ir.TextureRef) else \
+                return respan(bound, e.span) if not isinstance(bound, ir.TextureRef) else \
                     ir.TextureRef(bound.name, TEXTURE, e.span)
             if v.readonly == "stage":
                 return ir.StageInput(v.name, v.type, e.span)
@@ -82,7 +82,7 @@ class FunctionChecker(ExprContext):
                       "copy it into another variable inside the loop")
         sym = self.c.lookup(self.mod, e.id)
         if sym is None and self.quiet_unknown:
-            raise _Bail
+            raise Bail
         return self.symbol_value(sym, e)
 
     pending_loop_vars: set[str] = set()
@@ -128,7 +128,7 @@ class FunctionChecker(ExprContext):
                     self.bail("E054", f"`{sym.decl.name}` is missing argument `{pname}`", e.span)
                 v = self.c.const_expr(sym.module, default, ptype, f"the default of `{pname}`")
                 if v is None:
-                    raise _Bail
+                    raise Bail
                 values.append(v)
                 continue
             a, span = given[pname]
@@ -148,7 +148,7 @@ class FunctionChecker(ExprContext):
 
         callee = specialise(self.c, sym, bindings, e.span)
         if callee is None:
-            raise _Bail
+            raise Bail
         if callee not in self.spec.calls:
             self.spec.calls.append(callee)
         self.use_struct(sym.return_type)
@@ -157,7 +157,7 @@ class FunctionChecker(ExprContext):
 
     # ---- statements ----
     def body(self, stmts: list[ast.Stmt]) -> list[ir.Stmt]:
-        scan = _Scan()
+        scan = Scan()
         scan.block(stmts, ())
         self.pending_loop_vars = set(scan.loop_vars)
         for name, refs in scan.refs.items():
@@ -175,15 +175,15 @@ class FunctionChecker(ExprContext):
             first = refs[0]
             if not first.write:
                 # read before any assignment in program order: Python's UnboundLocalError
-                self.vars[name] = _Var(None, name)
+                self.vars[name] = Var(None, name)
                 continue
-            lca = _common_prefix([r.path for r in refs])
+            lca = common_prefix([r.path for r in refs])
             if first.path == lca:
                 key, direct = (lca, first.index), isinstance(first.stmt, (ast.Assign, ast.AnnAssign))
             else:
                 key, direct = (lca, first.path[len(lca)][0]), False
             self._decl_points.setdefault(key, []).append((name, direct))
-            self.vars[name] = _Var(None, self.fresh_local(name))
+            self.vars[name] = Var(None, self.fresh_local(name))
         return self.block(stmts, ())
 
     def block(self, stmts: list[ast.Stmt], path: tuple) -> list[ir.Stmt]:
@@ -231,7 +231,7 @@ class FunctionChecker(ExprContext):
             method = table[s.__class__] = getattr(type(self), "s_" + type(s).__name__)
         try:
             return method(self, s, path, i)
-        except _Bail:
+        except Bail:
             self.had_errors = True
             return []
         except F.FoldError as fe:
@@ -364,7 +364,7 @@ class FunctionChecker(ExprContext):
         outer = self.vars.get(name)
         if outer is not None and outer.is_loop_var:
             self.bail("E059", f"loop variable `{name}` is already used by an enclosing loop", s.target.span)
-        var = _Var(INT, self.fresh_local(name) if name in self.local_taken else name, is_loop_var=True,
+        var = Var(INT, self.fresh_local(name) if name in self.local_taken else name, is_loop_var=True,
                    readonly="loop")
         self.local_taken.add(var.name)
         self.vars[name] = var
@@ -383,7 +383,7 @@ class FunctionChecker(ExprContext):
     def s_Assign(self, s: ast.Assign, path, i):
         try:
             value = self.check(s.value)
-        except _Bail:
+        except Bail:
             for t in s.targets:
                 for n in (t.elts if isinstance(t, ast.Tuple) else [t]):
                     if isinstance(n, ast.Name) and n.id in self.vars:
@@ -399,7 +399,7 @@ class FunctionChecker(ExprContext):
             self.bail("E066", "only a plain name can be annotated", s.target.span)
         t = self.c.type_of(self.mod, s.annotation)
         if t is None:
-            raise _Bail
+            raise Bail
         var = self.vars[s.target.id]
         if var.type is not None and var.type != t:
             self.bail("E067", f"`{s.target.id}` is `{var.type}`, it can't be re-declared as `{t}`", s.annotation.span)
@@ -414,7 +414,7 @@ class FunctionChecker(ExprContext):
             return []
         try:
             value = self._coerce(self.check(s.value), t, s.value.span, f"the value of `{s.target.id}`")
-        except _Bail:
+        except Bail:
             var.poisoned = True
             raise
         if var.type is None:
@@ -424,7 +424,7 @@ class FunctionChecker(ExprContext):
     def s_AugAssign(self, s: ast.AugAssign, path, i):
         target = self.check(s.target)
         value = self.check(s.value)
-        if s.op not in _BINOPS:
+        if s.op not in BINOPS:
             self.bail("E048", f"`{s.op}=` is not supported", s.span)
         new = self.binary(s.op, target, value, s.span, s.span)
         return self.assign_to(s.target, new, s)
@@ -450,7 +450,7 @@ class FunctionChecker(ExprContext):
                 self.use_struct(value.type)
             if value.type != var.type:  # (else there is nothing to coerce)
                 value_span = s.value.span if getattr(s, "value", None) is not None else t.span
-                if not (_is_int_literal(value) and self._adapt_literal(value, var.type)):
+                if not (is_int_literal(value) and self._adapt_literal(value, var.type)):
                     self.bail("E067", f"`{t.id}` is a `{var.type}`; it can't be assigned a `{value.type}`",
                               value_span, "a variable keeps the type of its first assignment: use a new name")
                 value = self._coerce(value, var.type, value_span, f"`{t.id}`")
