@@ -13,9 +13,9 @@ from dataclasses import dataclass
 
 from shaderkit.check import fold as F
 from shaderkit.check.builtins import BUILTIN_CONSTANTS, BUILTINS
-from shaderkit.check.context import Spec
+from shaderkit.check.context import CheckedEntry, Namer, Spec
 from shaderkit.check.exprs import ConstContext
-from shaderkit.check.functions import check_entry, check_unreached_helpers
+from shaderkit.check.functions import check_entry, check_unreached_helpers, specialise
 from shaderkit.check.symbols import (
     SPECIAL_NAMES,
     STAGE_BUILTINS,
@@ -76,21 +76,6 @@ class OptionDecl:
 _UNRESOLVED = object()
 
 
-class Namer:
-    """Hands out program-wide unique names (functions, structs, textures, uniform instances)."""
-
-    def __init__(self) -> None:
-        self.taken: set[str] = set()
-
-    def take(self, want: str) -> str:
-        name, i = want, 2
-        while name in self.taken:
-            name = f"{want}_{i}"
-            i += 1
-        self.taken.add(name)
-        return name
-
-
 class Checker:
     def __init__(self, modules: ModuleSet, options: dict[str, object] | None, sink: DiagnosticSink):
         self.modules = modules
@@ -102,8 +87,9 @@ class Checker:
         self._resolving: set[tuple[str, str]] = set()
         self.option_decls: dict[str, OptionDecl] = {}
         # filled as functions are checked (functions.py)
-        self.specs: dict[tuple, object] = {}
-        self.spec_order: list[object] = []
+        self.specs: dict[tuple, Spec] = {}
+        self.spec_order: list[Spec] = []
+        self._instances: dict[str, str] = {}  # uniform block -> its instance's name
 
     # ---- diagnostics ----
     def error(self, code: str, message: str, span: Span, hint: str | None = None) -> None:
@@ -111,6 +97,9 @@ class Checker:
             if d.code == code and d.span == span and d.message == message:
                 return
         self.sink.error(code, message, span, hint)
+
+    def specialise(self, sym: FuncSym, bindings: dict[str, ir.Expr], span: Span) -> Spec | None:
+        return specialise(self, sym, bindings, span)
 
     # ---- name resolution ----
     def lookup(self, mod: ModuleInfo, name: str) -> Symbol | None:
@@ -270,10 +259,9 @@ class Checker:
     def _render_state(self, mod: ModuleInfo, call: ast.Call) -> Symbol:
         kw = self._keywords(mod, call, {"blend": BLENDS, "depth_test": (True, False), "depth_write": (True, False),
                                    "cull": CULLS, "queue": QUEUES}, "RenderState")
-        state = ir.RenderState(**kw)  # type: ignore[arg-type]
-        if "queue" not in kw and state.blend != "opaque":
-            state.queue = "transparent"
-        return RenderStateSym(state, call.span)
+        if "queue" not in kw and kw.get("blend", "opaque") != "opaque":
+            kw["queue"] = "transparent"  # (made with it: IR nodes are not assigned to once made)
+        return RenderStateSym(ir.RenderState(**kw), call.span)  # type: ignore[arg-type]
 
     def _option(self, mod: ModuleInfo, name: str, call: ast.Call) -> Symbol | None:
         if len(call.args) != 1:
@@ -534,19 +522,23 @@ class Checker:
                 raise ShaderkitError([self._opt_diag(
                     f"unknown option `{name}` (this effect's options: {opts})" + (f"; {hint}" if hint else ""),
                     Span(root.path, 1, 1, 1, 1))])
-        entries: list[ir.EntryPoint] = []
+        entries: list[CheckedEntry] = []
+        helpers: list[FuncSym] = []
         for name in root.decls:
             sym = self._symbols.get((root.real_path, name))
             if isinstance(sym, FuncSym) and sym.stage is not None:
                 e = check_entry(self, sym)
                 if e is not None:
                     entries.append(e)
-        check_unreached_helpers(self)  # a module of helpers only is checked all the same
+            elif isinstance(sym, FuncSym):
+                helpers.append(sym)
+        check_unreached_helpers(self, helpers)  # a module of helpers only is checked all the same
         self.sink.raise_if_any()
         return self._assemble(entries)
 
-    def _assemble(self, entries: list[ir.EntryPoint]) -> ir.Program:
-        specs: list[Spec] = [s for s in self.spec_order if s.reached]  # type: ignore[attr-defined]
+    def _assemble(self, checked: list[CheckedEntry]) -> ir.Program:
+        specs = [s for s in self.spec_order if s.reached]
+        entries = [c.entry for c in checked]
         used_blocks: list[str] = []
         used_textures: list[str] = []
         for e in entries:
@@ -583,7 +575,7 @@ class Checker:
         for i, name in enumerate(used_textures):
             t = tex_syms[name]
             textures.append(ir.Texture(name, t.filter, t.wrap, i, nb + i, nb + 2 * i, nb + 2 * i + 1, t.span))
-        structs = self._structs(specs, entries)
+        structs = self._structs(specs, checked)
         state = ir.RenderState()
         for name in self.root.decls:
             sym = self._symbols.get((self.root.real_path, name))
@@ -598,7 +590,7 @@ class Checker:
             structs=structs,
             uniforms=uniforms,
             textures=textures,
-            functions=[s.function for s in specs],  # type: ignore[attr-defined]
+            functions=[s.function for s in specs],  # type: ignore[misc]  (a reached helper was checked to its end)
             entry_points=entries,
             render_state=state,
             sources=self.modules.sources,
@@ -613,16 +605,12 @@ class Checker:
                 names.append(sym.name)
         return names
 
-    _instances: dict[str, str]
-
     def instance_name(self, block: str) -> str:
-        if not hasattr(self, "_instances"):
-            self._instances = {}
         if block not in self._instances:
             self._instances[block] = self.namer.take(snake(block))
         return self._instances[block]
 
-    def _structs(self, specs, entries: list[ir.EntryPoint]) -> list[StructType]:
+    def _structs(self, specs: list[Spec], checked: list[CheckedEntry]) -> list[StructType]:
         seen: dict[str, StructType] = {}
 
         def visit(t: Type) -> None:
@@ -634,11 +622,12 @@ class Checker:
         for s in specs:
             for t in s.struct_types:
                 visit(t)
-        for e in entries:
+        for c in checked:
+            e = c.entry
             if e.input is not None:
                 visit(e.input.type)
             visit(e.return_type)
-            for t in getattr(e, "_struct_types", ()):
+            for t in c.struct_types:
                 visit(t)
         return [t for t in seen.values() if t.kind is not StructKind.UNIFORMS]
 

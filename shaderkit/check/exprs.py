@@ -11,6 +11,7 @@ from collections.abc import Callable
 
 from shaderkit.check import fold as F
 from shaderkit.check.builtins import BUILTINS, TEXTURE_DEFAULTS, ResolveError, resolve
+from shaderkit.check.context import CheckContext
 from shaderkit.check.symbols import (
     BuiltinFuncSym,
     ConstSym,
@@ -102,7 +103,7 @@ def _span(e) -> Span:
 class ExprContext:
     """Types expressions. Subclasses say what a bare name means."""
 
-    def __init__(self, checker, module: ModuleInfo):
+    def __init__(self, checker: CheckContext, module: ModuleInfo):
         self.c = checker
         self.mod = module
         # TextureRef / UniformRef / Call nodes built so far: a statement whose checking built

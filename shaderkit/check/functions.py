@@ -6,7 +6,7 @@ parameters (`Spec`), so no IR function takes a texture or a uniform block.
 
 from __future__ import annotations
 
-from shaderkit.check.context import Spec
+from shaderkit.check.context import CheckContext, CheckedEntry, Spec
 from shaderkit.check.exprs import kind_of
 from shaderkit.check.flow import drop_dead, terminates
 from shaderkit.check.scope import Var
@@ -39,7 +39,7 @@ def _finish_body(fc: FunctionChecker, body: list[ir.Stmt], name: str, span: Span
     return body
 
 
-def specialise(c, sym: FuncSym, bindings: dict[str, ir.Expr], span: Span) -> Spec | None:
+def specialise(c: CheckContext, sym: FuncSym, bindings: dict[str, ir.Expr], span: Span) -> Spec | None:
     key = (sym.module.real_path, sym.decl.name, tuple(sorted(
         (k, v.name if isinstance(v, ir.TextureRef) else v.block) for k, v in bindings.items())))  # type: ignore
     spec = c.specs.get(key)
@@ -62,7 +62,7 @@ def specialise(c, sym: FuncSym, bindings: dict[str, ir.Expr], span: Span) -> Spe
     return spec
 
 
-def _check_helper(c, spec: Spec) -> None:
+def _check_helper(c: CheckContext, spec: Spec) -> None:
     sym = spec.sym
     fc = FunctionChecker(c, spec, sym, None)
     params: list[ir.Param] = []
@@ -111,7 +111,7 @@ def _reach(spec: Spec, seen: list[Spec]) -> None:
     seen.append(spec)
 
 
-def check_entry(c, sym: FuncSym) -> ir.EntryPoint | None:
+def check_entry(c: CheckContext, sym: FuncSym) -> CheckedEntry | None:
     stage = sym.stage
     assert stage is not None
     spec = Spec(sym, {}, sym.ir_name)
@@ -193,20 +193,18 @@ def check_entry(c, sym: FuncSym) -> ir.EntryPoint | None:
         workgroup_size=sym.workgroup_size,
         span=sym.decl.span,
     )
-    entry._struct_types = struct_types  # type: ignore[attr-defined]
-    return entry
+    return CheckedEntry(entry, struct_types)
 
 
-def check_unreached_helpers(c) -> None:
-    """Helpers of the effect that no entry point calls are still checked, so their errors show."""
-    for name in c.root.decls:
-        sym = c._symbols.get((c.root.real_path, name))
-        if isinstance(sym, FuncSym) and sym.stage is None:
-            has_resources = any(isinstance(t, TextureType) or (isinstance(t, StructType) and t.kind is
-                                                               StructKind.UNIFORMS) for _, t, _, _ in sym.params)
-            if has_resources and any(s.sym is sym for s in c.spec_order):
-                continue
-            specialise(c, sym, {}, sym.decl.name_span)
+def check_unreached_helpers(c: CheckContext, helpers: list[FuncSym]) -> None:
+    """The effect's own helpers (`helpers`, in declaration order) that no entry point calls are
+    still checked, so their errors show."""
+    for sym in helpers:
+        has_resources = any(isinstance(t, TextureType) or (isinstance(t, StructType) and t.kind is
+                                                           StructKind.UNIFORMS) for _, t, _, _ in sym.params)
+        if has_resources and any(s.sym is sym for s in c.spec_order):
+            continue
+        specialise(c, sym, {}, sym.decl.name_span)
 
 
 __all__ = ["check_entry", "check_unreached_helpers", "specialise"]

@@ -6,7 +6,7 @@
 from __future__ import annotations
 
 from shaderkit.check import fold as F
-from shaderkit.check.context import Spec
+from shaderkit.check.context import CheckContext, Spec
 from shaderkit.check.exprs import BINOPS, RESERVED_LOCALS, Bail, ExprContext, is_int_literal, respan
 from shaderkit.check.scope import Scan, Var, common_prefix
 from shaderkit.check.symbols import (
@@ -33,7 +33,7 @@ from shaderkit.ir.types import (
 
 
 class FunctionChecker(ExprContext):
-    def __init__(self, checker, spec: Spec | None, sym: FuncSym, stage: ir.Stage | None,
+    def __init__(self, checker: CheckContext, spec: Spec | None, sym: FuncSym, stage: ir.Stage | None,
                  entry_input: tuple[str, StructType] | None = None):
         super().__init__(checker, sym.module)
         self.spec = spec or Spec(sym, {}, sym.ir_name)
@@ -144,9 +144,7 @@ class FunctionChecker(ExprContext):
                 bindings[pname] = v
                 continue
             values.append(self._coerce(v, ptype, span, f"argument `{pname}`"))
-        from shaderkit.check.functions import specialise
-
-        callee = specialise(self.c, sym, bindings, e.span)
+        callee = self.c.specialise(sym, bindings, e.span)
         if callee is None:
             raise Bail
         if callee not in self.spec.calls:
