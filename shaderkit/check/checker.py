@@ -2,8 +2,9 @@
 
 The checker runs once per variant (option values are just constants to it), resolves every
 name across the imported modules lazily (declaration order doesn't matter), checks every
-function body (`functions.py`), specialises helpers per texture argument, and assembles the
-`Program` of the IR with bindings and uniform layouts. It never knows a target exists.
+function body (`functions.py`, which specialises helpers per texture argument; the body checkers
+see this class only through `context.CheckContext`), and assembles the `Program` of the IR with
+bindings and uniform layouts. It never knows a target exists.
 """
 
 from __future__ import annotations

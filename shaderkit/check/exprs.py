@@ -12,15 +12,7 @@ from collections.abc import Callable
 from shaderkit.check import fold as F
 from shaderkit.check.builtins import BUILTINS, TEXTURE_DEFAULTS, ResolveError, resolve
 from shaderkit.check.context import CheckContext
-from shaderkit.check.symbols import (
-    BuiltinFuncSym,
-    ConstSym,
-    FuncSym,
-    OptionSym,
-    SpecialSym,
-    TextureSym,
-    TypeSym,
-)
+from shaderkit.check.symbols import BuiltinFuncSym, ConstSym, FuncSym, OptionSym, SpecialSym, TextureSym, TypeSym
 from shaderkit.diagnostics import Span, suggest
 from shaderkit.frontend import ast
 from shaderkit.frontend.modules import ModuleInfo

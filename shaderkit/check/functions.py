@@ -11,21 +11,10 @@ from shaderkit.check.exprs import kind_of
 from shaderkit.check.flow import drop_dead, terminates
 from shaderkit.check.scope import Var
 from shaderkit.check.statements import FunctionChecker
-from shaderkit.check.symbols import (
-    FuncSym,
-)
+from shaderkit.check.symbols import FuncSym
 from shaderkit.diagnostics import Span
 from shaderkit.ir import nodes as ir
-from shaderkit.ir.types import (
-    TEXTURE,
-    Kind,
-    Scalar,
-    StructKind,
-    StructType,
-    TextureType,
-    Vector,
-    VoidType,
-)
+from shaderkit.ir.types import TEXTURE, Kind, Scalar, StructKind, StructType, TextureType, Vector, VoidType
 from shaderkit.ir.walk import resources
 
 

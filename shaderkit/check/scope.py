@@ -8,9 +8,7 @@ from typing import Any, NamedTuple
 
 from shaderkit.frontend import ast
 from shaderkit.ir import nodes as ir
-from shaderkit.ir.types import (
-    Type,
-)
+from shaderkit.ir.types import Type
 
 
 @dataclass

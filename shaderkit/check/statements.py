@@ -9,10 +9,7 @@ from shaderkit.check import fold as F
 from shaderkit.check.context import CheckContext, Spec
 from shaderkit.check.exprs import BINOPS, RESERVED_LOCALS, Bail, ExprContext, is_int_literal, respan
 from shaderkit.check.scope import Scan, Var, common_prefix
-from shaderkit.check.symbols import (
-    FuncSym,
-    SpecialSym,
-)
+from shaderkit.check.symbols import FuncSym, SpecialSym
 from shaderkit.diagnostics import Span, suggest
 from shaderkit.frontend import ast
 from shaderkit.ir import nodes as ir
