@@ -50,7 +50,6 @@ class Spec:
     struct_types: list[Type] = field(default_factory=list)
     fragment_only_span: Span | None = None
     fragment_only_name: str = ""
-    discard_span: Span | None = None
     in_progress: bool = False
 
 

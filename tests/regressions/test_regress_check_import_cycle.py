@@ -62,3 +62,23 @@ def test_suggest_is_a_diagnostics_helper() -> None:
 
     assert suggest("colour", ["color", "normal"]) == "did you mean `color`?"
     assert suggest("zzz", ["color"]) is None
+
+
+def test_the_checker_provides_its_context() -> None:
+    """`Checker` is what the body checkers get as a `CheckContext`: every member the protocol
+    declares is there, each method with the protocol's parameters."""
+    import inspect
+
+    from shaderkit.check.checker import Checker
+    from shaderkit.check.context import CheckContext
+    from shaderkit.compiler import load_modules
+    from shaderkit.diagnostics import DiagnosticSink
+
+    checker = Checker(load_modules("x = 1.0\n", "ctx.py"), None, DiagnosticSink())
+    for name in CheckContext.__annotations__:
+        assert hasattr(checker, name), name
+    methods = [n for n, v in vars(CheckContext).items() if inspect.isfunction(v) and not n.startswith("_")]
+    assert {"error", "lookup", "unknown_name", "const_expr", "type_of", "specialise"} <= set(methods)
+    for name in methods:
+        want = list(inspect.signature(getattr(CheckContext, name)).parameters)
+        assert list(inspect.signature(getattr(Checker, name)).parameters) == want, name
