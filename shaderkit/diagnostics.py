@@ -59,11 +59,21 @@ class ShaderkitError(Exception):
     """Raised for every user mistake; `diagnostics` holds each independent error found."""
 
     def __init__(self, diagnostics: list[Diagnostic]):
-        self.diagnostics = list(diagnostics)
+        self.diagnostics = by_position(diagnostics)
         super().__init__(render_all(self.diagnostics, sources=None))
 
     def render(self, sources: dict[str, str] | None = None) -> str:
         return render_all(self.diagnostics, sources)
+
+
+def by_position(diagnostics: list[Diagnostic]) -> list[Diagnostic]:
+    """In the order a reader meets them: files in the order they first appear, then line and
+    column (the checker finds module constants before function bodies, say). Stable: two at one
+    place keep the order they were found in."""
+    files: dict[str, int] = {}
+    for d in diagnostics:
+        files.setdefault(d.span.file, len(files))
+    return sorted(diagnostics, key=lambda d: (files[d.span.file], d.span.line, d.span.col))
 
 
 class DiagnosticSink:

@@ -151,13 +151,21 @@ class Checker:
         """`name` is declared (its declaration may have failed and been reported already)."""
         return name in mod.decls or name in mod.imports or any(name in s.decls for s in mod.star_imports)
 
-    def unknown_name(self, mod: ModuleInfo, name: str, span: Span, extra: set[str] = frozenset()) -> None:
+    def unknown_name(self, mod: ModuleInfo, name: str, span: Span, extra: set[str] = frozenset(),
+                     field_of: str | None = None) -> None:
+        """E020; `field_of` names the parameter that has a field `name` (`h` for a bare
+        `rim_power` meant as `h.rim_power`), the likeliest fix of all."""
         if self.declared(mod, name):
             return  # its own declaration already has an error
-        hint = suggest(name, self.visible_names(mod) | set(extra))
+        if field_of is not None:
+            hint = f"did you mean `{field_of}.{name}`? (`{name}` is a field of the parameter `{field_of}`)"
+        else:
+            hint = suggest(name, self.visible_names(mod) | set(extra))
         pyhint = {
             "print": "shaders can't print; return the value and inspect it with `Effect.run`",
             "len": "vector sizes are static: use the type (vec3 has 3 components)",
+            "sum": "there is no `sum`: add the terms up in a `for` loop "
+                   "(`total = 0.0`, then `for i in range(n): total += ...`)",
             "math": "the math functions are built in: write `sin(x)`, not `math.sin(x)`",
             "np": "effects are compiled, not run: NumPy isn't available inside them",
             "self": "classes have no methods in effects",

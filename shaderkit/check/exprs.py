@@ -225,7 +225,7 @@ class ExprContext:
         if isinstance(sym, OptionSym):
             return respan(sym.expr, e.span)
         if sym is None:
-            self.c.unknown_name(self.mod, e.id, e.span, self.local_names())
+            self.c.unknown_name(self.mod, e.id, e.span, self.local_names(), self.field_owner(e.id))
             raise Bail
         if isinstance(sym, TextureSym):
             self.resource_nodes += 1
@@ -241,6 +241,10 @@ class ExprContext:
 
     def local_names(self) -> set[str]:
         return set()
+
+    def field_owner(self, name: str) -> str | None:
+        """The local (a parameter: uniform block, stage input, struct) with a field `name`."""
+        return None
 
     # ---- member access ----
     def x_Attribute(self, e: ast.Attribute) -> ir.Expr:
@@ -537,6 +541,9 @@ class ExprContext:
             self.bail("E051", where or f"`{name}(...)` is only allowed at module level", e.span)
         if sym is None:
             self.c.unknown_name(self.mod, name, e.func.span, self.local_names())
+            for a in e.args:  # `sum([x for ...])`: the comprehension is the construct to rewrite
+                if isinstance(a, ast.Unsupported):
+                    self.check(a)
             raise Bail
         self.bail("E051", f"`{name}` is not a function", e.func.span)
         raise AssertionError

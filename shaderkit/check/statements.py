@@ -50,6 +50,12 @@ class FunctionChecker(ExprContext):
     def local_names(self) -> set[str]:
         return set(self.vars)
 
+    def field_owner(self, name: str) -> str | None:
+        for local, v in self.vars.items():
+            if isinstance(v.type, StructType) and v.type.field(name) is not None:
+                return local
+        return None
+
     def fresh_local(self, want: str) -> str:
         name, i = want, 2
         while name in self.local_taken or name in self.c.namer.taken or name in RESERVED_LOCALS:
