@@ -126,31 +126,17 @@ class Effect:
         float32 `(H, W, C)` arrays, row 0 sampled at v = 0; grid: `(H, W)` for a fragment entry
         without array inputs, `(X, Y, Z)` for a compute entry. Returns a vertex entry's Varyings
         fields by name (`position` included), a fragment entry's `color` (and `discarded` when
-        it can discard), a compute entry's `value`. backend: "numpy" (the reference module),
-        "glsl" (the emitted GLSL on OpenGL through moderngl) or "wgsl" (the emitted WGSL on
-        WebGPU through wgpu). Bad arguments raise `shaderkit.runtime.npshader.ShaderInputError`
-        naming the argument, before anything runs: integers outside their 32-bit type, a run
-        whose estimated memory is over `SHADERKIT_RUN_MEMORY` (default half the physical
-        memory), a texture over the device's size; targets and batches over the device's
-        sizes are tiled (docs/runtime.md, "Limits").
-        """
-        if not isinstance(backend, str) or backend not in ("numpy", "glsl", "wgsl"):
-            from shaderkit.runtime.npshader import ShaderInputError
+        it can discard), a compute entry's `value`. backend: a name registered in
+        `shaderkit.runtime.backend`: "numpy" (the reference module), "glsl" (the emitted GLSL on
+        OpenGL through moderngl) or "wgsl" (the emitted WGSL on WebGPU through wgpu); another
+        name raises `ShaderInputError` listing the registered ones. Bad arguments raise
+        `shaderkit.runtime.npshader.ShaderInputError` naming the argument, before anything
+        runs: integers outside their 32-bit type, a run whose estimated memory is over
+        `SHADERKIT_RUN_MEMORY` (default half the physical memory), a texture over the device's
+        size; targets and batches over the device's sizes are tiled (docs/runtime.md, "Limits")."""
+        from shaderkit.runtime.backend import get_backend  # unknown names: the registered ones listed
 
-            raise ShaderInputError(f"backend must be 'numpy', 'glsl' or 'wgsl', got {backend!r}")
-        if backend == "numpy":
-            from shaderkit.runtime.numpy_runner import run_numpy
-
-            return run_numpy(self.numpy_module(), entry, inputs, uniforms, textures, grid)
-        if backend == "glsl":
-            from shaderkit.runtime.gl import run_gl
-
-            return run_gl(self.program, entry, inputs, uniforms, textures, grid)
-        if backend == "wgsl":
-            from shaderkit.runtime.webgpu import run_webgpu
-
-            return run_webgpu(self.program, entry, inputs, uniforms, textures, grid)
-        raise AssertionError(backend)  # pragma: no cover  (checked above)
+        return get_backend(backend).run(self, entry, inputs, uniforms, textures, grid)
 
 
 def load(path: str | Path, options: dict[str, object] | None = None, include: list[str] | None = None) -> Effect:

@@ -53,16 +53,17 @@ from shaderkit.backends.glsl_harness import (
 from shaderkit.diagnostics import NO_SPAN, Diagnostic, ShaderkitError
 from shaderkit.ir import nodes as ir
 from shaderkit.ir.types import Kind
-from shaderkit.runtime.caches import PROGRAM_BYTES, ByteLru, Owners, default_limit, empty_outputs
-from shaderkit.runtime.inputs import Prepared, prepare, rgba
-from shaderkit.runtime.limits import DeviceLimits, check_textures, texture_sizes
+from shaderkit.runtime.backend import DeviceBackend
+from shaderkit.runtime.caches import PROGRAM_BYTES, ByteLru, Owners, default_limit
+from shaderkit.runtime.inputs import Prepared, rgba
+from shaderkit.runtime.limits import DeviceLimits
 from shaderkit.runtime.owner import OwnerThread
 from shaderkit.runtime.textures import mip_chain
 from shaderkit.runtime.tiling import run_fragment_tiled, run_lanes_batched
 from shaderkit.runtime.uniforms import pack_block
 
-__all__ = ["GlUnavailable", "available", "cache_stats", "describe", "driver_diagnostics", "limits",
-           "preserve_current_context", "run_gl", "set_cache_limit", "unavailable_reason"]
+__all__ = ["BACKEND", "GlBackend", "GlUnavailable", "available", "cache_stats", "describe", "driver_diagnostics",
+           "limits", "preserve_current_context", "run_gl", "set_cache_limit", "unavailable_reason"]
 
 DRIVER_CODE = "E903"  # the OpenGL driver rejected emitted (or harness) GLSL
 
@@ -90,6 +91,7 @@ class _Gl:
     def __init__(self) -> None:
         self.ctx: Any = None
         self.error: str | None = None
+        self.limits: DeviceLimits | None = None  # read once, on the owner thread
         self.cache = ByteLru(default_limit())  # programs, targets, inputs, buffers, textures
         self.owners = Owners()
         self.samplers: dict[tuple[str, str], Any] = {}  # at most 2 filters x 3 wraps
@@ -97,6 +99,9 @@ class _Gl:
         self._procs: dict[str, Any] = {}
         # per-Program emitted code, by owner token (dropped when the program is collected)
         self.emitted: dict[tuple[int, str, bool], Any] = {}
+
+    def started(self) -> bool:
+        return self.ctx is not None
 
     def context(self) -> Any:
         if self.ctx is not None:
@@ -151,27 +156,6 @@ _GL = _Gl()
 _EGL_DRAW, _EGL_READ = 0x3059, 0x305A
 
 
-_FORKED_AWAY: list[_Gl] = []
-
-
-def _after_fork() -> None:
-    """The parent's context is not the child's: start afresh, keeping the parent's objects
-    referenced and never released (a destructor calling into the driver after a fork can hang
-    on a lock another thread of the parent held)."""
-    global _GL
-    _FORKED_AWAY.append(_GL)
-    started = _GL.ctx is not None
-    _GL = _Gl()
-    if started:  # seen: the child's first upload hangs in llvmpipe (its threads stay in the parent)
-        _GL.error = ("the OpenGL runtime was started in the parent before fork(); the driver's "
-                     "threads don't survive a fork: run GL work in a 'spawn'ed process")
-    _GL.owners.on_dead = lambda: _OWNER.post(_GL.drain)
-
-
-_OWNER = OwnerThread("shaderkit-gl", on_fork=_after_fork)
-_GL.owners.on_dead = lambda: _OWNER.post(_GL.drain)
-
-
 def _on_gl(fn: Callable[..., T], *args: Any) -> T:
     """`fn(*args)` on the GL thread, after releasing what collected programs left."""
     def job() -> T:
@@ -179,6 +163,65 @@ def _on_gl(fn: Callable[..., T], *args: Any) -> T:
         return fn(*args)
 
     return _OWNER.call(job)
+
+
+class GlBackend(DeviceBackend):
+    """The OpenGL runtime behind `Effect.run(backend="glsl")` (`shaderkit.runtime.backend`)."""
+
+    name, target, title = "glsl", "glsl330", "OpenGL"
+    stages = ("vertex", "fragment")
+    unavailable = GlUnavailable
+    cache_kinds = ("program", "target", "input", "buffer", "texture")
+    fork_why = "the driver's threads don't survive a fork"  # seen: the child's first upload hangs
+
+    def serial(self, fn: Callable[..., T], *args: Any) -> T:
+        return _on_gl(fn, *args)
+
+    def state(self) -> _Gl:
+        return _GL
+
+    def new_state(self) -> _Gl:
+        global _GL
+        _GL = _Gl()
+        _GL.owners.on_dead = lambda: _OWNER.post(_GL.drain)
+        return _GL
+
+    def start(self) -> None:
+        _GL.context()
+
+    def device_line(self) -> str:
+        info = _GL.context().info
+        return f"OpenGL: {info['GL_RENDERER']} / {info['GL_VERSION']}"
+
+    def device_limits(self) -> DeviceLimits:
+        """A texture, a render target and its viewport share one per-side bound here."""
+        info = _GL.context().info
+        side = min(int(info["GL_MAX_TEXTURE_SIZE"]), int(info["GL_MAX_RENDERBUFFER_SIZE"]),
+                   *(int(d) for d in info["GL_MAX_VIEWPORT_DIMS"]))
+        return DeviceLimits("glsl", self.device_line(), side)
+
+    def stage_refusal(self, stage: str) -> str | None:
+        if stage == "compute":
+            return "glsl330 has no compute stage; compute entries run on NumPy and WebGPU"
+        return None
+
+    def run_prepared(self, program: ir.Program, prep: Prepared, lim: DeviceLimits) -> dict[str, np.ndarray]:
+        entry = prep.iface.entry.name
+        if prep.iface.entry.stage is ir.Stage.VERTEX:
+            return run_lanes_batched(prep, lim.batch_lanes(), lambda p: _run_vertex(program, entry, p))
+        return run_fragment_tiled(prep, lim.tile_side(), lambda p: _run_fragment(program, entry, p))
+
+    def after_failure(self) -> None:
+        if _GL.ctx is not None:
+            _GL.ctx.clear_errors()  # a failed call's GL error must not be reported by the next run
+
+    def extra_stats(self) -> dict[str, int]:
+        return {"emitted": len(_GL.emitted)}
+
+
+BACKEND = GlBackend()
+_OWNER = OwnerThread("shaderkit-gl", on_fork=BACKEND.after_fork)
+_GL.owners.on_dead = lambda: _OWNER.post(_GL.drain)
 
 
 @functools.cache
@@ -216,63 +259,37 @@ def preserve_current_context() -> Iterator[None]:
 
 
 def available() -> bool:
-    return unavailable_reason() is None
-
-
-def _reason() -> str | None:
-    try:
-        _GL.context()
-    except GlUnavailable as exc:
-        return str(exc)
-    return None
+    return BACKEND.available()
 
 
 def unavailable_reason() -> str | None:
     """None when a GL context can be made, else why not (for skips)."""
-    return _on_gl(_reason)
+    return BACKEND.unavailable_reason()
 
 
 def describe() -> str:
     """What runs the GLSL here, e.g. 'OpenGL: llvmpipe (LLVM 15.0.6, 256 bits) / 4.5 (Core
     Profile) Mesa 22.3.6'."""
-    info = _on_gl(lambda: dict(_GL.context().info))
-    return f"OpenGL: {info['GL_RENDERER']} / {info['GL_VERSION']}"
+    return BACKEND.describe()
 
 
-@functools.cache
 def limits() -> DeviceLimits:
     """The driver's size limits (`shaderkit.runtime.limits`): a texture, a render target and
     its viewport share one per-side bound here."""
-    info = _on_gl(lambda: _GL.context().info)
-    side = min(int(info["GL_MAX_TEXTURE_SIZE"]), int(info["GL_MAX_RENDERBUFFER_SIZE"]),
-               *(int(d) for d in info["GL_MAX_VIEWPORT_DIMS"]))
-    return DeviceLimits("glsl", describe(), side)
+    return BACKEND.limits()
 
 
 def set_cache_limit(nbytes: int) -> int:
-    """Bound what the GL runtime keeps between runs to `nbytes` (enforced at the end of the
-    next run, least recently used first); returns the previous limit."""
-    if isinstance(nbytes, bool) or not isinstance(nbytes, int) or nbytes < 0:
-        raise ValueError(f"set_cache_limit: nbytes must be an int >= 0, got {nbytes!r}")
-
-    def job() -> int:
-        old, _GL.cache.limit = _GL.cache.limit, nbytes
-        _GL.cache.trim()
-        return old
-
-    return _on_gl(job)
+    """Bound what the GL runtime keeps between runs to `nbytes` (enforced at once and at the
+    end of every run, least recently used first); returns the previous limit."""
+    return BACKEND.set_cache_limit(nbytes)
 
 
 def cache_stats() -> dict[str, int]:
     """What the GL runtime holds now: entries by kind (`program`, `target`, `input`, `buffer`,
-    `texture`), `bytes` (as counted), `limit`, and `effects` (programs with a live token)."""
-    def job() -> dict[str, int]:
-        counts = {k: 0 for k in ("program", "target", "input", "buffer", "texture")}
-        counts.update(_GL.cache.counts())
-        return {**counts, "bytes": _GL.cache.total, "limit": _GL.cache.limit, "effects": _GL.owners.live(),
-                "emitted": len(_GL.emitted)}
-
-    return _on_gl(job)
+    `texture`), `bytes` (as counted), `limit`, `effects` (programs with a live token) and
+    `emitted` (emitted code kept per program)."""
+    return BACKEND.cache_stats()
 
 
 def _gl_object_exists(kind: str, glo: int) -> bool:
@@ -560,19 +577,6 @@ def _run_fragment(program: ir.Program, entry: str, prep: Prepared) -> dict[str, 
     return out
 
 
-def _run_job(program: ir.Program, entry: str, prep: Prepared, lim: DeviceLimits) -> dict[str, np.ndarray]:
-    ctx = _GL.context()
-    try:
-        if prep.iface.entry.stage is ir.Stage.VERTEX:
-            return run_lanes_batched(prep, lim.batch_lanes(), lambda p: _run_vertex(program, entry, p))
-        return run_fragment_tiled(prep, lim.tile_side(), lambda p: _run_fragment(program, entry, p))
-    except BaseException:
-        ctx.clear_errors()  # a failed call's GL error must not be reported by the next run
-        raise
-    finally:
-        _GL.cache.trim()  # after the run: nothing it uses is released under it
-
-
 def run_gl(
     program: Any,
     entry: str,
@@ -585,14 +589,6 @@ def run_gl(
     the result are exactly `run_numpy`'s. Raises `ShaderInputError` for bad arguments,
     `ShaderkitError` when the driver rejects the shader, `GlUnavailable` without a context or
     for compute entries. Safe from any thread (the work runs on the GL thread; see the module
-    docstring); the caller's own current GL context is left as it was."""
-    program = getattr(program, "program", program)
-    prep = prepare(program, entry, inputs, uniforms, textures, grid)
-    stage = prep.iface.entry.stage
-    if stage is ir.Stage.COMPUTE:
-        raise GlUnavailable("glsl330 has no compute stage; compute entries run on NumPy and WebGPU")
-    lim = limits()  # textures over the driver's size are refused, larger targets tiled
-    check_textures(texture_sizes(prep.textures), lim)
-    if prep.n == 0:
-        return empty_outputs(prep)
-    return _on_gl(_run_job, program, entry, prep, lim)
+    docstring); the caller's own current GL context is left as it was. The call order is
+    `DeviceBackend.run`'s (arguments, limits, empty runs, then the driver)."""
+    return BACKEND.run(program, entry, inputs, uniforms, textures, grid)

@@ -139,17 +139,15 @@ def check_memory(what: str, lanes: int, components: int) -> None:
 
 
 def device_limits(backend: str) -> DeviceLimits | None:
-    """The limits of the device `backend` ("glsl" or "wgsl") runs on here, or None when that
-    runtime can't start. Starts the runtime (a context or device) on first use."""
-    if backend == "glsl":
-        from shaderkit.runtime import gl
+    """The limits of the device `backend` (a registered name with a device: "glsl", "wgsl")
+    runs on here, or None when that runtime can't start. Starts the runtime (a context or
+    device) on first use."""
+    from shaderkit.runtime.backend import backend_names, get_backend
 
-        return gl.limits() if gl.available() else None
-    if backend == "wgsl":
-        from shaderkit.runtime import webgpu
-
-        return webgpu.limits() if webgpu.available() else None
-    raise ValueError(f"device_limits: unknown backend {backend!r} (use 'glsl' or 'wgsl')")
+    if backend == "numpy" or backend not in backend_names():
+        raise ValueError(f"device_limits: unknown backend {backend!r} (use 'glsl' or 'wgsl')")
+    b = get_backend(backend)
+    return b.limits() if b.available() else None
 
 
 def texture_sizes(textures: Mapping[str, Any]) -> dict[str, tuple[int, int]]:

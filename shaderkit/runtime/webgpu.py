@@ -54,15 +54,16 @@ from shaderkit.backends.wgsl_harness import (
 from shaderkit.diagnostics import ShaderkitError
 from shaderkit.ir import nodes as ir
 from shaderkit.ir.types import Kind, Scalar, Vector
-from shaderkit.runtime.caches import PROGRAM_BYTES, ByteLru, Owners, default_limit, empty_outputs
-from shaderkit.runtime.inputs import Prepared, ShaderInputError, prepare, rgba
-from shaderkit.runtime.limits import DeviceLimits, check_textures, texture_sizes
+from shaderkit.runtime.backend import DeviceBackend
+from shaderkit.runtime.caches import PROGRAM_BYTES, ByteLru, Owners, default_limit
+from shaderkit.runtime.inputs import Prepared, ShaderInputError, rgba
+from shaderkit.runtime.limits import DeviceLimits
 from shaderkit.runtime.textures import mip_chain
 from shaderkit.runtime.tiling import run_fragment_tiled, run_lanes_batched
 from shaderkit.runtime.uniforms import pack_block
 
-__all__ = ["WebGpuUnavailable", "available", "cache_stats", "describe", "limits", "run_webgpu", "set_cache_limit",
-           "unavailable_reason"]
+__all__ = ["BACKEND", "WebGpuBackend", "WebGpuUnavailable", "available", "cache_stats", "describe", "limits",
+           "run_webgpu", "set_cache_limit", "unavailable_reason"]
 
 T = TypeVar("T")
 _WRAP = {"repeat": "repeat", "clamp": "clamp-to-edge", "mirror": "mirror-repeat"}
@@ -77,6 +78,7 @@ class _Wgpu:
         self.device: Any = None
         self.adapter: Any = None
         self.error: str | None = None
+        self.limits: DeviceLimits | None = None  # read once, under the lock
         self.texture_format = "rgba32float"
         self.float_targets = True  # False: the adapter can't render to rgba32float (bits via rgba32uint)
         # modules, pipelines, layouts, targets, inputs, buffers, textures
@@ -91,6 +93,9 @@ class _Wgpu:
             self.cache.forget_owner(tok)
             for k in [k for k in self.harnesses if k[0] == tok]:
                 del self.harnesses[k]
+
+    def started(self) -> bool:
+        return self.device is not None
 
     def get_device(self) -> Any:
         if self.device is not None:
@@ -139,69 +144,80 @@ def _release_when_idle() -> None:
 _W.owners.on_dead = _release_when_idle
 
 
-_FORKED_AWAY: list[_Wgpu] = []
-
-
-def _after_fork() -> None:
-    """The parent's device is not the child's: start afresh, and keep the parent's objects
-    referenced, never released (their destructors would call into wgpu-native's state, whose
-    locks may have been held by the parent's other threads at the fork: a hang)."""
-    global _W, _LOCK
-    _FORKED_AWAY.append(_W)
-    started = _W.device is not None
-    _W, _LOCK = _Wgpu(), threading.Lock()
-    if started:
-        _W.error = ("the WebGPU runtime was started in the parent before fork(); wgpu-native's "
-                    "threads and locks don't survive a fork: run WebGPU work in a 'spawn'ed process")
-    _W.owners.on_dead = _release_when_idle
-
-
-os.register_at_fork(after_in_child=_after_fork)
-
-
 def _drop(_: Any) -> None:
     """wgpu-py objects are released when the last reference goes (no cycles hold them)."""
 
 
-def available() -> bool:
-    return unavailable_reason() is None
+class WebGpuBackend(DeviceBackend):
+    """The WebGPU runtime behind `Effect.run(backend="wgsl")` (`shaderkit.runtime.backend`)."""
 
+    name, target, title = "wgsl", "wgsl", "WebGPU"
+    unavailable = WebGpuUnavailable
+    cache_kinds = ("module", "pipeline", "layout", "target", "input", "buffer", "texture")
+    fork_why = "wgpu-native's threads and locks don't survive a fork"
 
-def _reason() -> str | None:
-    try:
+    def serial(self, fn: Callable[..., T], *args: Any) -> T:
+        return _locked(fn, *args)
+
+    def state(self) -> _Wgpu:
+        return _W
+
+    def new_state(self) -> _Wgpu:
+        global _W, _LOCK
+        _W, _LOCK = _Wgpu(), threading.Lock()  # the parent's lock may have been held at the fork
+        _W.owners.on_dead = _release_when_idle
+        return _W
+
+    def start(self) -> None:
         _W.get_device()
-    except WebGpuUnavailable as exc:
-        return str(exc)
-    return None
+
+    def device_line(self) -> str:
+        info = _W.adapter.info
+        return (f"WebGPU: {info['device']} ({info['adapter_type']}) via {info['backend_type']}, "
+                f"textures {_W.texture_format}")
+
+    def device_limits(self) -> DeviceLimits:
+        lim = _W.device.limits
+        return DeviceLimits("wgsl", self.device_line(), int(lim["max-texture-dimension-2d"]),
+                            max_lanes=int(lim["max-compute-workgroups-per-dimension"]) * WORKGROUP,
+                            max_workgroups=int(lim["max-compute-workgroups-per-dimension"]),
+                            max_storage_binding=int(lim["max-storage-buffer-binding-size"]))
+
+    def run_prepared(self, program: ir.Program, prep: Prepared, lim: DeviceLimits) -> dict[str, np.ndarray]:
+        e = prep.iface.entry
+        if e.stage is ir.Stage.VERTEX:
+            h = _harness(program, e.name, False)  # lanes per batch: its buffers fit one binding
+            cap = lim.max_storage_binding // (16 * max(len(h.inputs), h.out_slots, 1))
+            return run_lanes_batched(prep, lim.batch_lanes(cap), lambda p: _run_vertex(program, e, p))
+        if e.stage is ir.Stage.FRAGMENT:
+            return run_fragment_tiled(prep, lim.tile_side(), lambda p: _run_fragment(program, e, p))
+        _check_dispatch(e, prep, lim)
+        return _run_compute(program, e, prep)
+
+    def extra_stats(self) -> dict[str, int]:
+        return {"harnesses": len(_W.harnesses)}
+
+
+BACKEND = WebGpuBackend()
+os.register_at_fork(after_in_child=BACKEND.after_fork)
+
+
+def available() -> bool:
+    return BACKEND.available()
 
 
 def unavailable_reason() -> str | None:
-    return _locked(_reason)
-
-
-def _describe() -> str:
-    _W.get_device()
-    info = _W.adapter.info
-    return (f"WebGPU: {info['device']} ({info['adapter_type']}) via {info['backend_type']}, "
-            f"textures {_W.texture_format}")
+    return BACKEND.unavailable_reason()
 
 
 def describe() -> str:
     """e.g. 'WebGPU: llvmpipe (LLVM 15.0.6, 256 bits) (CPU) via Vulkan, textures rgba32float'."""
-    return _locked(_describe)
-
-
-def _limits() -> DeviceLimits:
-    lim = _W.get_device().limits
-    return DeviceLimits("wgsl", _describe(), int(lim["max-texture-dimension-2d"]),
-                        max_lanes=int(lim["max-compute-workgroups-per-dimension"]) * WORKGROUP,
-                        max_workgroups=int(lim["max-compute-workgroups-per-dimension"]),
-                        max_storage_binding=int(lim["max-storage-buffer-binding-size"]))
+    return BACKEND.describe()
 
 
 def limits() -> DeviceLimits:
     """The device's size limits (`shaderkit.runtime.limits`)."""
-    return _locked(_limits)
+    return BACKEND.limits()
 
 
 def _check_dispatch(e: ir.EntryPoint, prep: Prepared, lim: DeviceLimits) -> None:
@@ -232,27 +248,14 @@ def texture_format() -> str:
 def set_cache_limit(nbytes: int) -> int:
     """Bound what the WebGPU runtime keeps between runs to `nbytes` (enforced at once and at
     the end of every run, least recently used first); returns the previous limit."""
-    if isinstance(nbytes, bool) or not isinstance(nbytes, int) or nbytes < 0:
-        raise ValueError(f"set_cache_limit: nbytes must be an int >= 0, got {nbytes!r}")
-
-    def job() -> int:
-        old, _W.cache.limit = _W.cache.limit, nbytes
-        _W.cache.trim()
-        return old
-
-    return _locked(job)
+    return BACKEND.set_cache_limit(nbytes)
 
 
 def cache_stats() -> dict[str, int]:
     """What the WebGPU runtime holds now: entries by kind (`module`, `pipeline`, `layout`,
-    `target`, `input`, `buffer`, `texture`), `bytes` (as counted), `limit`, `effects`."""
-    def job() -> dict[str, int]:
-        counts = {k: 0 for k in ("module", "pipeline", "layout", "target", "input", "buffer", "texture")}
-        counts.update(_W.cache.counts())
-        return {**counts, "bytes": _W.cache.total, "limit": _W.cache.limit, "effects": _W.owners.live(),
-                "harnesses": len(_W.harnesses)}
-
-    return _locked(job)
+    `target`, `input`, `buffer`, `texture`), `bytes` (as counted), `limit`, `effects`,
+    `harnesses`."""
+    return BACKEND.cache_stats()
 
 
 # ---------------------------------------------------------------------------------------------
@@ -608,27 +611,6 @@ def run_webgpu(
     """Run `entry` of `program` (an IR `Program`, or an `Effect`) on WebGPU; the arguments and
     the result are exactly `run_numpy`'s. Raises `ShaderInputError` for bad arguments,
     `ShaderkitError` (E901) when naga or the driver rejects the module, `WebGpuUnavailable`
-    without an adapter."""
-    program = getattr(program, "program", program)
-    prep = prepare(program, entry, inputs, uniforms, textures, grid)
-    return _locked(_run_job, program, prep)
-
-
-def _run_job(program: ir.Program, prep: Prepared) -> dict[str, np.ndarray]:
-    _W.get_device()
-    lim = _limits()  # textures over the device's size are refused, larger runs tiled (the lock is held)
-    check_textures(texture_sizes(prep.textures), lim)
-    if prep.n == 0:
-        return empty_outputs(prep)  # a 0-sized dispatch or binding aborts the process in wgpu
-    e = prep.iface.entry
-    try:
-        if e.stage is ir.Stage.VERTEX:
-            h = _harness(program, e.name, False)  # lanes per batch: its buffers fit one binding
-            cap = lim.max_storage_binding // (16 * max(len(h.inputs), h.out_slots, 1))
-            return run_lanes_batched(prep, lim.batch_lanes(cap), lambda p: _run_vertex(program, e, p))
-        if e.stage is ir.Stage.FRAGMENT:
-            return run_fragment_tiled(prep, lim.tile_side(), lambda p: _run_fragment(program, e, p))
-        _check_dispatch(e, prep, lim)
-        return _run_compute(program, e, prep)
-    finally:
-        _W.cache.trim()  # after the run: nothing it uses is released under it
+    without an adapter. The call order is `DeviceBackend.run`'s (arguments, then under the
+    lock: device limits, empty runs, the device)."""
+    return BACKEND.run(program, entry, inputs, uniforms, textures, grid)
