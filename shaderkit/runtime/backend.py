@@ -27,7 +27,7 @@ import numpy as np
 
 from shaderkit.runtime.limits import DeviceLimits
 
-__all__ = ["DeviceBackend", "RuntimeBackend", "backend_names", "get_backend", "register"]
+__all__ = ["DeviceBackend", "RuntimeBackend", "backend_names", "get_backend", "register", "unregister"]
 
 T = TypeVar("T")
 STAGES = ("vertex", "fragment", "compute")
@@ -80,6 +80,12 @@ def register(backend: RuntimeBackend | str, name: str | None = None) -> None:
                         "(name, target, stages, available, unavailable_reason, describe, limits, run)")
     with _REGISTRY_LOCK:
         _REGISTRY[name] = backend
+
+
+def unregister(name: str) -> None:
+    """Remove the backend registered as `name` (KeyError when none is)."""
+    with _REGISTRY_LOCK:
+        del _REGISTRY[name]
 
 
 def backend_names() -> list[str]:
