@@ -1,7 +1,8 @@
 """Scene rendering: TOML scene files drawn with the library's effects on OpenGL or WebGPU.
 
 `load_scene(path)` checks a scene (every mistake at its key and line); `GlRenderer` /
-`WgpuRenderer` draw its frames; `shaderkit render` is the command line. See docs/render.md.
+`WgpuRenderer` draw its frames, both with `shaderkit.render.renderer`'s lifecycle (`Renderer`,
+`make_renderer(scene, size, backend)`); `shaderkit render` is the command line. See docs/render.md.
 
 Nothing is imported eagerly: `shaderkit.cli` imports `shaderkit.render.command` for every
 command, and `shaderkit compile` should not pay for the renderer.
@@ -11,9 +12,10 @@ from __future__ import annotations
 
 from typing import Any
 
-__all__ = ["GlRenderer", "Scene", "WgpuRenderer", "load_scene", "parse_scene"]
+__all__ = ["GlRenderer", "Renderer", "Scene", "WgpuRenderer", "load_scene", "make_renderer", "parse_scene"]
 
-_HOME = {"GlRenderer": "gl", "WgpuRenderer": "webgpu", "Scene": "model", "load_scene": "scene", "parse_scene": "scene"}
+_HOME = {"GlRenderer": "gl", "WgpuRenderer": "webgpu", "Scene": "model", "load_scene": "scene", "parse_scene": "scene",
+         "Renderer": "renderer", "make_renderer": "renderer"}
 
 
 def __getattr__(name: str) -> Any:

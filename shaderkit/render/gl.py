@@ -29,8 +29,9 @@ from shaderkit.ir import nodes as ir
 from shaderkit.render.frame import Draw, PassPlan, PingPong, plan_frame
 from shaderkit.render.geometry import mesh_data, vertex_inputs
 from shaderkit.render.images import check_device_size, rgba8_levels, rgba16_levels
-from shaderkit.render.model import SCREEN, EffectUse, Scene, Target, TextureSource
+from shaderkit.render.model import SCREEN, EffectUse, Target, TextureSource
 from shaderkit.render.procedural import procedural
+from shaderkit.render.renderer import RendererBase
 from shaderkit.runtime.gl import GlUnavailable, driver_diagnostics, preserve_current_context
 from shaderkit.runtime.uniforms import pack_block
 
@@ -87,13 +88,15 @@ class _Surface:
             self.textures[slot].build_mipmaps()
 
 
-class GlRenderer:
+class GlRenderer(RendererBase):
     """Render frames of `scene` at `size` (width, height). Use as a context manager or call
-    `release()`; `frame(t)` returns `(H, W, 4)` uint8 with row 0 at the bottom."""
+    `release()`; `frame(t)` returns `(H, W, 4)` uint8 with row 0 at the bottom. The lifecycle
+    (start, prepare, frame, release, cleanup on failure) is `RendererBase`'s."""
 
     backend = "gl"
+    title = "OpenGL"
 
-    def __init__(self, scene: Scene, size: tuple[int, int], msaa: int | None = None):
+    def start(self, msaa: int) -> None:
         try:
             import moderngl
 
@@ -101,9 +104,7 @@ class GlRenderer:
                 self.ctx = moderngl.create_context(standalone=True, backend="egl")
         except Exception as exc:  # ImportError, or moderngl.Error when EGL finds no display
             raise GlUnavailable(f"no OpenGL context through EGL: {type(exc).__name__}: {exc}") from exc
-        self.scene, self.size = scene, size
-        want = scene.settings.msaa if msaa is None else msaa
-        self.msaa = min(want, self.ctx.max_samples) if want > 1 else 0
+        self.msaa = min(msaa, self.ctx.max_samples) if msaa > 1 else 0
         self.programs: dict[tuple[int, str, str], _Program] = {}
         self.vaos: dict[tuple[int, int], Any] = {}
         self.meshes: dict[int, tuple[dict[str, Any], Any, int]] = {}
@@ -111,19 +112,17 @@ class GlRenderer:
         self.samplers: dict[tuple[str, str, bool], Any] = {}
         self.ubos: dict[tuple, Any] = {}
         self._procs: dict[str, Any] = {}
-        try:
-            with self._current():
-                self.screen = _Surface(self.ctx, size, "rgba8", self.msaa, 1, False)
-                self.targets = {n: self._target(t) for n, t in scene.targets.items()}
-                self.pingpong = PingPong(list(scene.targets), scene.feedback)
-                for o in scene.objects:  # compile and upload everything up front: frame() only draws
-                    self._vao(self._program(o.use), o.mesh)
-                    for src in o.textures.values():
-                        if src.kind == "image":
-                            self._image(src)
-        except BaseException:  # (a texture past the device's limit, a driver error): no context left behind
-            self.release()
-            raise
+
+    def prepare(self) -> None:
+        scene = self.scene
+        self.screen = _Surface(self.ctx, self.size, "rgba8", self.msaa, 1, False)
+        self.targets = {n: self._target(t) for n, t in scene.targets.items()}
+        self.pingpong = PingPong(list(scene.targets), scene.feedback)
+        for o in scene.objects:  # compile and upload everything up front: frame() only draws
+            self._vao(self._program(o.use), o.mesh)
+            for src in o.textures.values():
+                if src.kind == "image":
+                    self._image(src)
 
     def _target(self, t: Target) -> _Surface:
         copies = 2 if t.name in self.scene.feedback else 1
@@ -134,27 +133,19 @@ class GlRenderer:
         return s
 
     @contextlib.contextmanager
-    def _current(self) -> Iterator[None]:
+    def current(self) -> Iterator[None]:
         """This renderer's context current for the block; the caller's current again after
         (moderngl's `with ctx:` alone leaves none current)."""
         with preserve_current_context(), self.ctx:
             yield
 
-    def __enter__(self) -> GlRenderer:
-        return self
+    def close(self) -> None:
+        with preserve_current_context():
+            self.ctx.release()  # every object made on it goes with it
+        self.ctx = None
 
-    def __exit__(self, *exc: object) -> None:
-        self.release()
-
-    def release(self) -> None:
-        if self.ctx is not None:
-            with preserve_current_context():
-                self.ctx.release()
-            self.ctx = None
-
-    def describe(self) -> str:
-        with self._current():
-            info = self.ctx.info
+    def device_line(self) -> str:
+        info = self.ctx.info
         return f"OpenGL: {info['GL_RENDERER']} / {info['GL_VERSION']}"
 
     # -- resources
@@ -266,12 +257,11 @@ class GlRenderer:
 
     # -- drawing
 
-    def frame(self, t: float) -> np.ndarray:
-        with self._current():
-            for plan in plan_frame(self.scene, t, self.size):
-                for _ in range(plan.pass_.iterations):
-                    self._pass(plan)
-            raw = self.screen.plain[0].read(components=4, dtype="f1")
+    def draw_frame(self, t: float) -> np.ndarray:
+        for plan in plan_frame(self.scene, t, self.size):
+            for _ in range(plan.pass_.iterations):
+                self._pass(plan)
+        raw = self.screen.plain[0].read(components=4, dtype="f1")
         w, h = self.size
         return np.frombuffer(raw, np.uint8).reshape(h, w, 4).copy()
 
@@ -282,7 +272,7 @@ class GlRenderer:
         import time
 
         out: dict[str, float] = {}
-        with self._current():
+        with self._using():
             for plan in plan_frame(self.scene, t, self.size):
                 start = time.perf_counter()
                 for _ in range(plan.pass_.iterations):
@@ -293,11 +283,9 @@ class GlRenderer:
             out["read back"] = time.perf_counter() - start
         return out
 
-    def read_target(self, name: str) -> np.ndarray:
-        """The latest finished picture of target `name`, `(H, W, 4)` float32, row 0 at the bottom."""
+    def read(self, name: str) -> np.ndarray:
         surface = self.targets[name]
-        with self._current():
-            raw = surface.plain[self.pingpong.read(name)].read(components=4, dtype="f4")
+        raw = surface.plain[self.pingpong.read(name)].read(components=4, dtype="f4")
         w, h = surface.size
         return np.frombuffer(raw, np.float32).reshape(h, w, 4).copy()
 

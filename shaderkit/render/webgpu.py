@@ -24,8 +24,9 @@ from shaderkit.diagnostics import ShaderkitError
 from shaderkit.render.frame import Draw, PassPlan, PingPong, plan_frame
 from shaderkit.render.geometry import mesh_data, vertex_inputs
 from shaderkit.render.images import check_device_size, rgba8_levels, rgba16f_levels
-from shaderkit.render.model import SCREEN, EffectUse, Scene, Target, TextureSource
+from shaderkit.render.model import SCREEN, EffectUse, Target, TextureSource
 from shaderkit.render.procedural import procedural
+from shaderkit.render.renderer import RendererBase
 from shaderkit.runtime.uniforms import pack_block
 from shaderkit.runtime.webgpu import WebGpuUnavailable
 
@@ -126,16 +127,16 @@ class _Surface:
                                              "depth_store_op": "discard"}}
 
 
-class WgpuRenderer:
-    """Render frames of `scene` at `size` through WebGPU; the API of `GlRenderer`."""
+class WgpuRenderer(RendererBase):
+    """Render frames of `scene` at `size` through WebGPU; the API and lifecycle of `GlRenderer`
+    (`RendererBase`)."""
 
     backend = "wgsl"
+    title = "WebGPU"
 
-    def __init__(self, scene: Scene, size: tuple[int, int], msaa: int | None = None):
+    def start(self, msaa: int) -> None:
         self.device, self.features = get_render_device()
-        self.scene, self.size = scene, size
-        want = scene.settings.msaa if msaa is None else msaa
-        self.msaa = 4 if want > 1 else 0  # WebGPU guarantees 1 and 4 samples only
+        self.msaa = 4 if msaa > 1 else 0  # WebGPU guarantees 1 and 4 samples only
         self.modules: dict[int, Any] = {}
         self.pipelines: dict[tuple, _Pipeline] = {}
         self.meshes: dict[int, tuple[dict[str, Any], Any, int]] = {}
@@ -143,7 +144,11 @@ class WgpuRenderer:
         self.samplers: dict[tuple[str, str, bool], Any] = {}
         self.ubos: dict[tuple, Any] = {}
         self.mip_pipelines: dict[str, tuple[Any, Any]] = {}
-        self.screen = _Surface(self.device, size, "rgba8unorm", self.msaa, 1, False)
+        self.targets: dict[str, _Surface] = {}
+
+    def prepare(self) -> None:
+        scene = self.scene
+        self.screen = _Surface(self.device, self.size, "rgba8unorm", self.msaa, 1, False)
         self.targets = {n: self._target(t) for n, t in scene.targets.items()}
         self.pingpong = PingPong(list(scene.targets), scene.feedback)
         for o in scene.objects:
@@ -170,17 +175,15 @@ class WgpuRenderer:
         self.device.queue.submit([enc.finish()])
         return s
 
-    def __enter__(self) -> WgpuRenderer:
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self.release()
-
-    def release(self) -> None:
-        for d in (self.ubos, self.images, self.meshes, self.pipelines):
+    def close(self) -> None:
+        """wgpu-py releases an object when its last reference goes: drop every one (the
+        device is the process's, shared by renderers)."""
+        for d in (self.ubos, self.images, self.meshes, self.pipelines, self.modules, self.samplers,
+                  self.mip_pipelines, self.targets):
             d.clear()
+        self.screen = None
 
-    def describe(self) -> str:
+    def device_line(self) -> str:
         info = _DEVICE["adapter"].info
         return f"WebGPU: {info['device']} ({info['adapter_type']}) via {info['backend_type']}"
 
@@ -316,7 +319,7 @@ class WgpuRenderer:
 
     # -- drawing
 
-    def frame(self, t: float) -> np.ndarray:
+    def draw_frame(self, t: float) -> np.ndarray:
         enc = self.device.create_command_encoder()
         for plan in plan_frame(self.scene, t, self.size):
             for it in range(plan.pass_.iterations):
@@ -327,8 +330,7 @@ class WgpuRenderer:
                                              {"offset": 0, "bytes_per_row": w * 4, "rows_per_image": h}, (w, h, 1))
         return np.frombuffer(raw, np.uint8).reshape(h, w, 4).copy()
 
-    def read_target(self, name: str) -> np.ndarray:
-        """The latest finished picture of target `name`, `(H, W, 4)` float32, row 0 at the bottom."""
+    def read(self, name: str) -> np.ndarray:
         s = self.targets[name]
         w, h = s.size
         bpp = {"rgba8unorm": 4, "rgba16float": 8, "rgba32float": 16}[s.format]
