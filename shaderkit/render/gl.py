@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import contextlib
 import ctypes
-import ctypes.util
 from collections.abc import Iterator
 from dataclasses import dataclass
 from typing import Any
@@ -32,7 +31,7 @@ from shaderkit.render.images import check_device_size, rgba8_levels, rgba16_leve
 from shaderkit.render.model import SCREEN, EffectUse, Target, TextureSource
 from shaderkit.render.procedural import procedural
 from shaderkit.render.renderer import RendererBase
-from shaderkit.runtime.gl import GlUnavailable, driver_diagnostics, preserve_current_context
+from shaderkit.runtime.gl import GlUnavailable, driver_diagnostics, gl_proc, preserve_current_context
 from shaderkit.runtime.uniforms import pack_block
 
 __all__ = ["GlRenderer"]
@@ -243,16 +242,9 @@ class GlRenderer(RendererBase):
         self._gl("glSamplerParameteri", _SAMPLER_PARAMETERI)(glo, pname, value)
 
     def _gl(self, name: str, proto: Any) -> Any:
-        """A GL entry point moderngl does not wrap, through eglGetProcAddress."""
         fn = self._procs.get(name)
         if fn is None:
-            lib = ctypes.CDLL(ctypes.util.find_library("EGL") or "libEGL.so.1")
-            lib.eglGetProcAddress.restype = ctypes.c_void_p
-            lib.eglGetProcAddress.argtypes = [ctypes.c_char_p]
-            addr = lib.eglGetProcAddress(name.encode())
-            if not addr:
-                raise GlUnavailable(f"eglGetProcAddress found no {name}")
-            fn = self._procs[name] = proto(addr)
+            fn = self._procs[name] = gl_proc(name, proto)
         return fn
 
     # -- drawing

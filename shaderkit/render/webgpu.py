@@ -28,7 +28,7 @@ from shaderkit.render.model import SCREEN, EffectUse, Target, TextureSource
 from shaderkit.render.procedural import procedural
 from shaderkit.render.renderer import RendererBase
 from shaderkit.runtime.uniforms import pack_block
-from shaderkit.runtime.webgpu import WebGpuUnavailable
+from shaderkit.runtime.webgpu import WebGpuUnavailable, open_device
 
 __all__ = ["WgpuRenderer", "get_render_device"]
 
@@ -71,18 +71,11 @@ def get_render_device() -> tuple[Any, set[str]]:
         return _DEVICE["device"], _DEVICE["features"]
     if "error" in _DEVICE:
         raise WebGpuUnavailable(_DEVICE["error"])
-    from shaderkit.validate import naga
-
     try:
-        adapter = naga.request_adapter("high-performance")
-        features = {f for f in _WANTED_FEATURES if f in adapter.features}
-        device = adapter.request_device_sync(required_features=sorted(features), label="shaderkit-render")
-    except naga.NagaUnavailable as exc:
+        adapter, device, features = open_device(_WANTED_FEATURES, "shaderkit-render")
+    except WebGpuUnavailable as exc:
         _DEVICE["error"] = str(exc)
-        raise WebGpuUnavailable(_DEVICE["error"]) from exc
-    except Exception as exc:  # wgpu raises plain RuntimeErrors when no backend works
-        _DEVICE["error"] = f"wgpu could not create a device: {type(exc).__name__}: {exc}"
-        raise WebGpuUnavailable(_DEVICE["error"]) from exc
+        raise
     _DEVICE.update(device=device, features=features, adapter=adapter)
     return device, features
 

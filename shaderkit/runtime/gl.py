@@ -63,7 +63,7 @@ from shaderkit.runtime.tiling import run_fragment_tiled, run_lanes_batched
 from shaderkit.runtime.uniforms import pack_block
 
 __all__ = ["BACKEND", "GlBackend", "GlUnavailable", "available", "cache_stats", "describe", "driver_diagnostics",
-           "limits", "preserve_current_context", "run_gl", "set_cache_limit", "unavailable_reason"]
+           "gl_proc", "limits", "preserve_current_context", "run_gl", "set_cache_limit", "unavailable_reason"]
 
 DRIVER_CODE = "E903"  # the OpenGL driver rejected emitted (or harness) GLSL
 
@@ -127,10 +127,7 @@ class _Gl:
     def proc(self, name: str, proto: Any) -> Any:
         fn = self._procs.get(name)
         if fn is None:
-            addr = _egl().eglGetProcAddress(name.encode())
-            if not addr:
-                raise GlUnavailable(f"eglGetProcAddress found no {name}")
-            fn = self._procs[name] = proto(addr)
+            fn = self._procs[name] = gl_proc(name, proto)
         return fn
 
     def sampler_parameteri(self, glo: int, pname: int, value: int) -> None:
@@ -235,6 +232,16 @@ def _egl() -> Any:
         fn = getattr(lib, name)
         fn.restype, fn.argtypes = res, args
     return lib
+
+
+def gl_proc(name: str, proto: Any) -> Any:
+    """A GL entry point moderngl does not wrap (`glSamplerParameteri` for mirrored repeat,
+    `glTexImage2D` per mip level, `glIs*`), through eglGetProcAddress, typed by `proto`
+    (a `ctypes.CFUNCTYPE`). Callers keep what they look up."""
+    addr = _egl().eglGetProcAddress(name.encode())
+    if not addr:
+        raise GlUnavailable(f"eglGetProcAddress found no {name}")
+    return proto(addr)
 
 
 @contextlib.contextmanager

@@ -63,7 +63,7 @@ from shaderkit.runtime.tiling import run_fragment_tiled, run_lanes_batched
 from shaderkit.runtime.uniforms import pack_block
 
 __all__ = ["BACKEND", "WebGpuBackend", "WebGpuUnavailable", "available", "cache_stats", "describe", "limits",
-           "run_webgpu", "set_cache_limit", "unavailable_reason"]
+           "open_device", "run_webgpu", "set_cache_limit", "unavailable_reason"]
 
 T = TypeVar("T")
 _WRAP = {"repeat": "repeat", "clamp": "clamp-to-edge", "mirror": "mirror-repeat"}
@@ -102,23 +102,32 @@ class _Wgpu:
             return self.device
         if self.error is not None:
             raise WebGpuUnavailable(self.error)
-        from shaderkit.validate import naga
-
         try:
-            adapter = naga.request_adapter("high-performance")
-            features = [f for f in ("float32-filterable",) if f in adapter.features]
-            self.device = adapter.request_device_sync(required_features=features, label="shaderkit-runtime")
-            self.adapter = adapter
-        except naga.NagaUnavailable as exc:
+            self.adapter, self.device, features = open_device(("float32-filterable",), "shaderkit-runtime")
+        except WebGpuUnavailable as exc:
             self.error = str(exc)
-            raise WebGpuUnavailable(self.error) from exc
-        except Exception as exc:  # wgpu raises plain RuntimeErrors when no backend works
-            detail = str(exc).strip() or "(no message)"
-            self.error = f"wgpu could not create a device: {type(exc).__name__}: {detail}"
-            raise WebGpuUnavailable(self.error) from exc
+            raise
         half = os.environ.get("SHADERKIT_WGPU_TEXTURES") == "rgba16float"
         self.texture_format = "rgba32float" if features and not half else "rgba16float"
         return self.device
+
+
+def open_device(wanted: tuple[str, ...], label: str) -> tuple[Any, Any, set[str]]:
+    """`(adapter, device, features)`: a device with those of the `wanted` features the
+    adapter offers (the runtime's and the renderer's: each keeps its own device, with its own
+    features). `WebGpuUnavailable` says why not; callers remember it."""
+    from shaderkit.validate import naga
+
+    try:
+        adapter = naga.request_adapter("high-performance")
+        features = {f for f in wanted if f in adapter.features}
+        device = adapter.request_device_sync(required_features=sorted(features), label=label)
+    except naga.NagaUnavailable as exc:
+        raise WebGpuUnavailable(str(exc)) from exc
+    except Exception as exc:  # wgpu raises plain RuntimeErrors when no backend works
+        detail = str(exc).strip() or "(no message)"
+        raise WebGpuUnavailable(f"wgpu could not create a device: {type(exc).__name__}: {detail}") from exc
+    return adapter, device, features
 
 
 _W = _Wgpu()
