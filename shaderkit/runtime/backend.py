@@ -7,8 +7,9 @@ arguments and result of `run_numpy` (docs/runtime.md). `DeviceBackend` is the sh
 the GPU runtimes (OpenGL, WebGPU): the availability reason, the describe line, the cache
 knobs, fork handling and one call order for every run:
 
-    check arguments (`prepare`) -> stage refused? -> device limits (textures refused)
-    -> empty run (no driver asked to draw nothing) -> the runtime's own run -> trim caches
+    check arguments (`prepare`) -> stage refused? -> device limits (read once; textures
+    refused) -> empty run (no driver asked to draw nothing) -> serialised: the runtime's own
+    run, then trim the caches
 
 A runtime fills in the few hooks (`serial`, `start`, `device_line`, `device_limits`,
 `run_prepared`, `state`, `new_state`), and one `register()` call makes it reachable by name:
@@ -25,7 +26,9 @@ from typing import Any, ClassVar, Protocol, TypeVar, runtime_checkable
 
 import numpy as np
 
-from shaderkit.runtime.limits import DeviceLimits
+from shaderkit.runtime.caches import empty_outputs
+from shaderkit.runtime.inputs import prepare
+from shaderkit.runtime.limits import DeviceLimits, check_textures, texture_sizes
 
 __all__ = ["DeviceBackend", "RuntimeBackend", "backend_names", "get_backend", "register", "unregister"]
 
@@ -244,23 +247,18 @@ class DeviceBackend:
         """Run `entry` of `program` (an IR `Program`, or an `Effect`); the arguments and the
         result are exactly `run_numpy`'s. Bad arguments raise `ShaderInputError` before the
         device is asked anything."""
-        from shaderkit.runtime.inputs import prepare
-
         program = getattr(program, "program", program)
         prep = prepare(program, entry, inputs, uniforms, textures, grid)
         why = self.stage_refusal(prep.iface.entry.stage.value)
         if why is not None:
             raise self.unavailable(why)
-        return self.serial(self._run, program, prep)
-
-    def _run(self, program: Any, prep: Any) -> dict[str, np.ndarray]:
-        from shaderkit.runtime.caches import empty_outputs
-        from shaderkit.runtime.limits import check_textures, texture_sizes
-
-        lim = self.limits_now()  # textures over the device's size are refused, larger runs tiled
+        lim = self.limits()  # starts the device; textures over its size are refused, larger runs tiled
         check_textures(texture_sizes(prep.textures), lim)
         if prep.n == 0:
             return empty_outputs(prep)  # wgpu aborts the process on a 0-sized dispatch or binding
+        return self.serial(self._run, program, prep, lim)
+
+    def _run(self, program: Any, prep: Any, lim: DeviceLimits) -> dict[str, np.ndarray]:
         try:
             return self.run_prepared(program, prep, lim)
         except BaseException:
