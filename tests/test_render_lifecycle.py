@@ -69,7 +69,9 @@ def test_both_renderers_have_one_lifecycle(backend: str) -> None:
         with pytest.raises(KeyError, match="targets: cam"):
             r.read_target("nope")
         assert r.describe().startswith({"gl": "OpenGL: ", "wgsl": "WebGPU: "}[backend])
-    for call in (lambda: r.frame(0.0), lambda: r.read_target("cam"), r.describe):
+        times = r.profile(0.0)
+        assert {"film", "main", "read back"} <= set(times) and all(v >= 0.0 for v in times.values())
+    for call in (lambda: r.frame(0.0), lambda: r.read_target("cam"), r.describe, lambda: r.profile(0.0)):
         with pytest.raises(RuntimeError, match="renderer was released"):
             call()
     r.release()  # twice is fine

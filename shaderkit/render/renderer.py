@@ -41,6 +41,8 @@ class Renderer(Protocol):
 
     def describe(self) -> str: ...
 
+    def profile(self, t: float) -> dict[str, float]: ...
+
     def release(self) -> None: ...
 
     def __enter__(self) -> Renderer: ...
@@ -121,6 +123,10 @@ class RendererBase:
     def describe(self) -> str:
         with self._using():
             return self.device_line()
+
+    def profile(self, t: float) -> dict[str, float]:
+        """Seconds per pass of one frame (GL: per draw too, as "pass/object"), and "read back"."""
+        raise NotImplementedError
 
     def release(self) -> None:
         """Release everything this renderer made (idempotent)."""

@@ -318,10 +318,40 @@ class WgpuRenderer(RendererBase):
             for it in range(plan.pass_.iterations):
                 self._pass(enc, plan, it)
         self.device.queue.submit([enc.finish()])
+        return self.draw_frame_read()
+
+    def draw_frame_read(self) -> np.ndarray:
+        """The screen as drawn so far (waits for the submitted work)."""
         w, h = self.size
         raw = self.device.queue.read_texture({"texture": self.screen.textures[0], "mip_level": 0, "origin": (0, 0, 0)},
                                              {"offset": 0, "bytes_per_row": w * 4, "rows_per_image": h}, (w, h, 1))
         return np.frombuffer(raw, np.uint8).reshape(h, w, 4).copy()
+
+    def profile(self, t: float) -> dict[str, float]:
+        """Seconds per pass of one frame (each pass its own submission, waited for), and the
+        read back: slower than `frame` (one submission), but it says what costs what. Per
+        draw is GL's alone (a WebGPU render pass can't be split without changing its clears)."""
+        import time
+
+        out: dict[str, float] = {}
+        with self._using():
+            for plan in plan_frame(self.scene, t, self.size):
+                start = time.perf_counter()
+                enc = self.device.create_command_encoder()
+                for it in range(plan.pass_.iterations):
+                    self._pass(enc, plan, it)
+                self.device.queue.submit([enc.finish()])
+                self._wait()
+                out[plan.pass_.name] = out.get(plan.pass_.name, 0.0) + time.perf_counter() - start
+            start = time.perf_counter()
+            self.draw_frame_read()
+            out["read back"] = time.perf_counter() - start
+        return out
+
+    def _wait(self) -> None:
+        """Wait for the submitted work: a 1-texel read maps a copy queued after it."""
+        self.device.queue.read_texture({"texture": self.screen.textures[0], "mip_level": 0, "origin": (0, 0, 0)},
+                                       {"offset": 0, "bytes_per_row": 4, "rows_per_image": 1}, (1, 1, 1))
 
     def read(self, name: str) -> np.ndarray:
         s = self.targets[name]
