@@ -145,3 +145,30 @@ def test_a_program_without_an_effect_runs_on_numpy() -> None:
     np.testing.assert_array_equal(b.run(e.program, "fs", inputs={"uv": uv})["color"],
                                   e.run("fs", inputs={"uv": uv})["color"])
     assert b.module(e.program) is b.module(e.program)  # loaded once per live program
+
+
+def test_bad_arguments_are_refused_before_any_device_starts() -> None:
+    """The shared call order: arguments are checked before the device is asked anything (a
+    fresh process, so no other test has started a runtime)."""
+    import subprocess
+    import sys
+
+    code = f"""
+import numpy as np
+from shaderkit.api import load_source
+from shaderkit.runtime import backend as rb
+from shaderkit.runtime.npshader import ShaderInputError
+e = load_source({SRC!r})
+said = []
+for name in ("glsl", "wgsl"):
+    try:
+        e.run("fs", backend=name, inputs={{"uv": np.zeros((2, 2, 3), np.float32)}})
+    except ShaderInputError as exc:
+        said.append("uv" in str(exc))
+    said.append(rb.get_backend(name).state().started())
+print(said)
+"""
+    env = {**os.environ, "SHADERKIT_WGPU_BACKENDS": os.environ.get("SHADERKIT_WGPU_BACKENDS", "Vulkan")}
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, env=env)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.split()[-4:] == ["[True,", "False,", "True,", "False]"], out.stdout
