@@ -27,6 +27,10 @@ released when the Effect is garbage-collected. A run that fails releases what it
 itself (`finally`), so the next run starts clean. A run of 0 invocations returns empty outputs
 without asking the driver to draw nothing. The inputs/outputs contract is the NumPy runner's
 (see `shaderkit.runtime.inputs`).
+
+What every GPU runtime shares (availability, describe, limits, the cache knobs, the reset after
+a fork, the call order of a run) is `shaderkit.runtime.backend.DeviceBackend`; `GlBackend`
+(`BACKEND`, registered as "glsl") fills in its hooks, and the module functions call it.
 """
 
 from __future__ import annotations

@@ -28,6 +28,10 @@ buffers and uploaded textures are kept between runs, bounded by bytes (`set_cach
 of a run); an Effect's modules and pipelines are released when it is garbage-collected (at once
 when the runtime is idle, else at the start of the next call). A run of 0 invocations returns
 empty outputs: wgpu aborts the process on a 0-sized dispatch or buffer binding.
+
+What every GPU runtime shares (availability, describe, limits, the cache knobs, the reset after
+a fork, the call order of a run) is `shaderkit.runtime.backend.DeviceBackend`; `WebGpuBackend`
+(`BACKEND`, registered as "wgsl") fills in its hooks, and the module functions call it.
 """
 
 from __future__ import annotations
