@@ -35,7 +35,6 @@ The scene format is in docs/render.md.
 
 MAX_TIME = 1e9  # seconds: far past any animation, still finite (and distinct frames) in float32
 
-BACKENDS = {"gl": "gl", "opengl": "gl", "glsl": "gl", "wgsl": "wgsl", "webgpu": "wgsl", "wgpu": "wgsl"}
 
 
 def register(subparsers: Any, common: Any = None, name: str = "render") -> None:
@@ -106,9 +105,10 @@ def cmd_render(args: argparse.Namespace) -> int:
     from shaderkit.files import output_folder_error, staged_folder
     from shaderkit.render.frames import render_frames
     from shaderkit.render.images import write_gif, write_png
+    from shaderkit.render.renderer import ALIASES
     from shaderkit.render.scene import load_scene
 
-    backend = BACKENDS.get(args.backend.lower())
+    backend = ALIASES.get(args.backend.lower())
     if backend is None:
         _usage(f"--backend expects gl or wgsl, got {args.backend!r}")
     if args.frames < 1:

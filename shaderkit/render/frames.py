@@ -1,20 +1,12 @@
-"""Frames of a scene: the renderer for a backend, and the pictures it draws at given times."""
+"""Frames of a scene: the pictures a renderer (`renderer.make_renderer`) draws at given times."""
 
 from __future__ import annotations
 
 from typing import Any
 
-__all__ = ["make_renderer", "render_frames"]
+from shaderkit.render.renderer import make_renderer
 
-
-def make_renderer(scene: Any, size: tuple[int, int], backend: str, msaa: int | None) -> Any:
-    if backend == "gl":
-        from shaderkit.render.gl import GlRenderer
-
-        return GlRenderer(scene, size, msaa)
-    from shaderkit.render.webgpu import WgpuRenderer
-
-    return WgpuRenderer(scene, size, msaa)
+__all__ = ["make_renderer", "render_frames"]  # (make_renderer re-exported for the bench)
 
 
 def render_frames(scene: Any, size: tuple[int, int], times: list[float], backend: str = "gl",

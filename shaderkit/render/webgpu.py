@@ -24,10 +24,11 @@ from shaderkit.diagnostics import ShaderkitError
 from shaderkit.render.frame import Draw, PassPlan, PingPong, plan_frame
 from shaderkit.render.geometry import mesh_data, vertex_inputs
 from shaderkit.render.images import check_device_size, rgba8_levels, rgba16f_levels
-from shaderkit.render.model import SCREEN, EffectUse, Scene, Target, TextureSource
+from shaderkit.render.model import SCREEN, EffectUse, Target, TextureSource
 from shaderkit.render.procedural import procedural
+from shaderkit.render.renderer import RendererBase
 from shaderkit.runtime.uniforms import pack_block
-from shaderkit.runtime.webgpu import WebGpuUnavailable
+from shaderkit.runtime.webgpu import WebGpuUnavailable, open_device
 
 __all__ = ["WgpuRenderer", "get_render_device"]
 
@@ -70,18 +71,11 @@ def get_render_device() -> tuple[Any, set[str]]:
         return _DEVICE["device"], _DEVICE["features"]
     if "error" in _DEVICE:
         raise WebGpuUnavailable(_DEVICE["error"])
-    from shaderkit.validate import naga
-
     try:
-        adapter = naga.request_adapter("high-performance")
-        features = {f for f in _WANTED_FEATURES if f in adapter.features}
-        device = adapter.request_device_sync(required_features=sorted(features), label="shaderkit-render")
-    except naga.NagaUnavailable as exc:
+        adapter, device, features = open_device(_WANTED_FEATURES, "shaderkit-render")
+    except WebGpuUnavailable as exc:
         _DEVICE["error"] = str(exc)
-        raise WebGpuUnavailable(_DEVICE["error"]) from exc
-    except Exception as exc:  # wgpu raises plain RuntimeErrors when no backend works
-        _DEVICE["error"] = f"wgpu could not create a device: {type(exc).__name__}: {exc}"
-        raise WebGpuUnavailable(_DEVICE["error"]) from exc
+        raise
     _DEVICE.update(device=device, features=features, adapter=adapter)
     return device, features
 
@@ -126,16 +120,16 @@ class _Surface:
                                              "depth_store_op": "discard"}}
 
 
-class WgpuRenderer:
-    """Render frames of `scene` at `size` through WebGPU; the API of `GlRenderer`."""
+class WgpuRenderer(RendererBase):
+    """Render frames of `scene` at `size` through WebGPU; the API and lifecycle of `GlRenderer`
+    (`RendererBase`)."""
 
     backend = "wgsl"
+    title = "WebGPU"
 
-    def __init__(self, scene: Scene, size: tuple[int, int], msaa: int | None = None):
+    def start(self, msaa: int) -> None:
         self.device, self.features = get_render_device()
-        self.scene, self.size = scene, size
-        want = scene.settings.msaa if msaa is None else msaa
-        self.msaa = 4 if want > 1 else 0  # WebGPU guarantees 1 and 4 samples only
+        self.msaa = 4 if msaa > 1 else 0  # WebGPU guarantees 1 and 4 samples only
         self.modules: dict[int, Any] = {}
         self.pipelines: dict[tuple, _Pipeline] = {}
         self.meshes: dict[int, tuple[dict[str, Any], Any, int]] = {}
@@ -143,7 +137,11 @@ class WgpuRenderer:
         self.samplers: dict[tuple[str, str, bool], Any] = {}
         self.ubos: dict[tuple, Any] = {}
         self.mip_pipelines: dict[str, tuple[Any, Any]] = {}
-        self.screen = _Surface(self.device, size, "rgba8unorm", self.msaa, 1, False)
+        self.targets: dict[str, _Surface] = {}
+
+    def prepare(self) -> None:
+        scene = self.scene
+        self.screen = _Surface(self.device, self.size, "rgba8unorm", self.msaa, 1, False)
         self.targets = {n: self._target(t) for n, t in scene.targets.items()}
         self.pingpong = PingPong(list(scene.targets), scene.feedback)
         for o in scene.objects:
@@ -170,17 +168,15 @@ class WgpuRenderer:
         self.device.queue.submit([enc.finish()])
         return s
 
-    def __enter__(self) -> WgpuRenderer:
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self.release()
-
-    def release(self) -> None:
-        for d in (self.ubos, self.images, self.meshes, self.pipelines):
+    def close(self) -> None:
+        """wgpu-py releases an object when its last reference goes: drop every one (the
+        device is the process's, shared by renderers)."""
+        for d in (self.ubos, self.images, self.meshes, self.pipelines, self.modules, self.samplers,
+                  self.mip_pipelines, self.targets):
             d.clear()
+        self.screen = None
 
-    def describe(self) -> str:
+    def device_line(self) -> str:
         info = _DEVICE["adapter"].info
         return f"WebGPU: {info['device']} ({info['adapter_type']}) via {info['backend_type']}"
 
@@ -316,19 +312,48 @@ class WgpuRenderer:
 
     # -- drawing
 
-    def frame(self, t: float) -> np.ndarray:
+    def draw_frame(self, t: float) -> np.ndarray:
         enc = self.device.create_command_encoder()
         for plan in plan_frame(self.scene, t, self.size):
             for it in range(plan.pass_.iterations):
                 self._pass(enc, plan, it)
         self.device.queue.submit([enc.finish()])
+        return self.draw_frame_read()
+
+    def draw_frame_read(self) -> np.ndarray:
+        """The screen as drawn so far (waits for the submitted work)."""
         w, h = self.size
         raw = self.device.queue.read_texture({"texture": self.screen.textures[0], "mip_level": 0, "origin": (0, 0, 0)},
                                              {"offset": 0, "bytes_per_row": w * 4, "rows_per_image": h}, (w, h, 1))
         return np.frombuffer(raw, np.uint8).reshape(h, w, 4).copy()
 
-    def read_target(self, name: str) -> np.ndarray:
-        """The latest finished picture of target `name`, `(H, W, 4)` float32, row 0 at the bottom."""
+    def profile(self, t: float) -> dict[str, float]:
+        """Seconds per pass of one frame (each pass its own submission, waited for), and the
+        read back: slower than `frame` (one submission), but it says what costs what. Per
+        draw is GL's alone (a WebGPU render pass can't be split without changing its clears)."""
+        import time
+
+        out: dict[str, float] = {}
+        with self._using():
+            for plan in plan_frame(self.scene, t, self.size):
+                start = time.perf_counter()
+                enc = self.device.create_command_encoder()
+                for it in range(plan.pass_.iterations):
+                    self._pass(enc, plan, it)
+                self.device.queue.submit([enc.finish()])
+                self._wait()
+                out[plan.pass_.name] = out.get(plan.pass_.name, 0.0) + time.perf_counter() - start
+            start = time.perf_counter()
+            self.draw_frame_read()
+            out["read back"] = time.perf_counter() - start
+        return out
+
+    def _wait(self) -> None:
+        """Wait for the submitted work: a 1-texel read maps a copy queued after it."""
+        self.device.queue.read_texture({"texture": self.screen.textures[0], "mip_level": 0, "origin": (0, 0, 0)},
+                                       {"offset": 0, "bytes_per_row": 4, "rows_per_image": 1}, (1, 1, 1))
+
+    def read(self, name: str) -> np.ndarray:
         s = self.targets[name]
         w, h = s.size
         bpp = {"rgba8unorm": 4, "rgba16float": 8, "rgba32float": 16}[s.format]

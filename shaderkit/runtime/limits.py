@@ -4,7 +4,7 @@ Two kinds of limit (docs/runtime.md, "Limits"):
 - **memory**: a run's estimated footprint (`run_bytes`) against `memory_limit()`, by default
   half of the physical memory, or `SHADERKIT_RUN_MEMORY` (bytes, or with a K/M/G/T suffix;
   `unlimited` turns the check off). Over it: `ShaderInputError` before any array is made.
-- **the device's**: `DeviceLimits` of the OpenGL or WebGPU runtime (`device_limits(backend)`,
+- **the device's**: `DeviceLimits` of the OpenGL or WebGPU runtime (`runtime.backend.device_limits(backend)`,
   which the renderer can use too). A texture input larger than the device's 2-D texture limit
   is refused with its name, its size and the limit (`check_textures`); render targets, vertex
   batches and buffers larger than the device takes are split into tiles by
@@ -16,8 +16,7 @@ from __future__ import annotations
 import functools
 import os
 import re
-import warnings
-from collections.abc import Iterable, Mapping
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -25,8 +24,8 @@ import numpy as np
 
 from shaderkit.runtime.npshader import ShaderInputError, Texture
 
-__all__ = ["DeviceLimits", "ShaderLimitWarning", "check_memory", "check_textures", "device_limits",
-           "format_bytes", "memory_limit", "run_bytes", "texture_sizes", "warn_texture_limits"]
+__all__ = ["ALWAYS_FITS", "DeviceLimits", "ShaderLimitWarning", "check_memory", "check_textures",
+           "format_bytes", "memory_limit", "run_bytes", "texture_sizes", "too_large"]
 
 MEMORY_ENV = "SHADERKIT_RUN_MEMORY"
 TILE_ENV = "SHADERKIT_TILE"  # largest tile side / lanes per batch (default: the device's limit)
@@ -36,7 +35,7 @@ TILE_ENV = "SHADERKIT_TILE"  # largest tile side / lanes per batch (default: the
 WORKING_COPIES = 6
 # The smallest texture side no supported device refuses (GL 3.3 guarantees 1024, WebGPU 8192,
 # every driver seen here takes 16384): below it a NumPy run asks no device for its limits.
-_ALWAYS_FITS = 4096
+ALWAYS_FITS = 4096
 
 
 class ShaderLimitWarning(UserWarning):
@@ -138,20 +137,6 @@ def check_memory(what: str, lanes: int, components: int) -> None:
 # Device limits
 
 
-def device_limits(backend: str) -> DeviceLimits | None:
-    """The limits of the device `backend` ("glsl" or "wgsl") runs on here, or None when that
-    runtime can't start. Starts the runtime (a context or device) on first use."""
-    if backend == "glsl":
-        from shaderkit.runtime import gl
-
-        return gl.limits() if gl.available() else None
-    if backend == "wgsl":
-        from shaderkit.runtime import webgpu
-
-        return webgpu.limits() if webgpu.available() else None
-    raise ValueError(f"device_limits: unknown backend {backend!r} (use 'glsl' or 'wgsl')")
-
-
 def texture_sizes(textures: Mapping[str, Any]) -> dict[str, tuple[int, int]]:
     """`{name: (H, W)}` of checked texture arguments (arrays or `Texture`s)."""
     out = {}
@@ -161,32 +146,16 @@ def texture_sizes(textures: Mapping[str, Any]) -> dict[str, tuple[int, int]]:
     return out
 
 
-def _too_large(sizes: Mapping[str, tuple[int, int]], limit: int) -> list[str]:
+def too_large(sizes: Mapping[str, tuple[int, int]], limit: int) -> list[str]:
     return [f"texture {k!r} is {w}x{h} texels (W x H)" for k, (h, w) in sizes.items() if max(h, w) > limit]
 
 
 def check_textures(sizes: Mapping[str, tuple[int, int]], lim: DeviceLimits) -> None:
     """Refuse textures wider or taller than the device samples (a driver would read 0 or fail)."""
-    bad = _too_large(sizes, lim.max_texture_2d)
+    bad = too_large(sizes, lim.max_texture_2d)
     if bad:
         others = "numpy" + (", wgsl" if lim.backend == "glsl" else ", glsl")
         raise ShaderInputError(
             f"{'; '.join(bad)}: the {lim.backend} backend's device ({lim.device}) takes at most "
             f"{lim.max_texture_2d} texels per side; split or downscale it (the {others} backends may take it)"
         )
-
-
-def warn_texture_limits(sizes: Mapping[str, tuple[int, int]], backends: Iterable[str] = ("glsl", "wgsl")) -> None:
-    """On a NumPy run: warn (`ShaderLimitWarning`) which GPU backends here could not take a
-    texture this large. Asks the devices only for textures over 4096 texels a side."""
-    if not any(max(s) > _ALWAYS_FITS for s in sizes.values()):
-        return
-    refused = []
-    for b in backends:
-        lim = device_limits(b)
-        if lim is not None and _too_large(sizes, lim.max_texture_2d):
-            refused.append(f"{b} (at most {lim.max_texture_2d} texels per side on {lim.device})")
-    if refused:
-        big = "; ".join(_too_large(sizes, _ALWAYS_FITS))
-        warnings.warn(f"{big}: NumPy runs it, but these backends cannot: {', '.join(refused)}",
-                      ShaderLimitWarning, stacklevel=4)

@@ -34,6 +34,7 @@ import numpy as np
 
 from shaderkit.backends.common import Emitted
 from shaderkit.passes import tree_pass
+from shaderkit.runtime.backend import warn_texture_limits
 from shaderkit.runtime.inputs import (  # noqa: F401  (re-exported: the helpers used to live here)
     _common_lead,
     _instance_for,
@@ -44,7 +45,7 @@ from shaderkit.runtime.inputs import (  # noqa: F401  (re-exported: the helpers 
     check_call,
     check_entry,
 )
-from shaderkit.runtime.limits import texture_sizes, warn_texture_limits
+from shaderkit.runtime.limits import texture_sizes
 from shaderkit.runtime.npshader import ShaderInputError
 
 __all__ = ["ShaderInputError", "load_module", "run_numpy"]

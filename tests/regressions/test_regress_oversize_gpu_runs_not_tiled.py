@@ -91,7 +91,7 @@ def effect():
 
 
 def test_a_flat_batch_over_the_target_limit_matches_numpy(effect, backend: str) -> None:
-    from shaderkit.runtime.limits import device_limits
+    from shaderkit.runtime.backend import device_limits
 
     n = device_limits(backend).max_texture_2d + 3616  # 20,000 lanes here
     x = np.linspace(0.0, 1.0, n, dtype=np.float32)[:, None]

@@ -73,6 +73,7 @@ def test_gl_programs_are_released_with_their_effect() -> None:
     gl = _runtime("gl")
     keep, drop = probe(), probe()
     gl.run_gl(keep, "deriv", fragment_inputs(8, 8), textures=textures_of(keep, "deriv"))
+    gc.collect()  # Effects earlier tests left in reference cycles go now, not in the middle of the count
     before = gl.cache_stats()
     gl.run_gl(drop, "fs", fragment_inputs(8, 8), textures=textures_of(drop, "fs"))
     gl.run_gl(drop, "vs", vertex_inputs(20))

@@ -21,7 +21,8 @@ import pytest
 from conftest import missing
 
 from shaderkit.api import load_source
-from shaderkit.runtime.limits import ShaderLimitWarning, device_limits
+from shaderkit.runtime.backend import device_limits
+from shaderkit.runtime.limits import ShaderLimitWarning
 from shaderkit.runtime.npshader import ShaderInputError
 
 SOURCE = '''tex = Texture2D(filter="nearest", wrap="clamp")
