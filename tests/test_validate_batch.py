@@ -1,5 +1,6 @@
-"""`validate_glsl_batch` and `validate_outputs`: many shaders per glslangValidator process, each
-message attributed to its own shader and line (real tools, no mocks)."""
+"""`validate_glsl_batch` and `validate_outputs`: many shaders per glslangValidator process, or
+glslang's library in this process, each message attributed to its own shader and line (real
+tools, no mocks). Every test runs both ways (`mode`)."""
 
 from __future__ import annotations
 
@@ -8,14 +9,23 @@ import pytest
 from shaderkit.backends.common import Emitted
 from shaderkit.diagnostics import NO_SPAN, Span
 from shaderkit.ir.nodes import Stage
-from shaderkit.validate import glslang
+from shaderkit.validate import glslang, glslang_lib
 from shaderkit.validate.glslang import GlslJob, validate_glsl, validate_glsl_batch
 
 
-@pytest.fixture(autouse=True)
-def _tools(require_tool) -> None:
+@pytest.fixture(autouse=True, params=["library", "process"])
+def mode(request, require_tool, monkeypatch: pytest.MonkeyPatch) -> str:
+    """"library": glslang in this process (the default where the wheel has it); "process":
+    glslangValidator processes (SHADERKIT_GLSLANG=process, the fallback)."""
     require_tool("glslangValidator")
     require_tool("spirv-val")
+    if request.param == "process":
+        monkeypatch.setenv("SHADERKIT_GLSLANG", "process")
+    else:
+        monkeypatch.delenv("SHADERKIT_GLSLANG", raising=False)
+        if glslang_lib.library_folder(glslang._tool("glslangValidator")[0]) is None:
+            pytest.skip("no glslang library beside glslangValidator")
+    return request.param
 
 
 def span(file: str, line: int) -> Span:
@@ -50,7 +60,7 @@ VERSIONS = {"glsl330": "#version 330 core", "gles300": "#version 300 es", "glsl4
 
 
 @pytest.mark.parametrize("profile", sorted(VERSIONS))
-def test_an_error_in_the_second_of_three_is_reported_for_the_second(profile: str) -> None:
+def test_an_error_in_the_second_of_three_is_reported_for_the_second(profile: str, mode: str) -> None:
     v = VERSIONS[profile]
     jobs = [GlslJob(frag(v, "a.py"), Stage.FRAGMENT, profile, span("a.py", 1)),
             GlslJob(frag(v, "b.py", BAD), Stage.FRAGMENT, profile, span("b.py", 1)),
@@ -63,16 +73,18 @@ def test_an_error_in_the_second_of_three_is_reported_for_the_second(profile: str
     line = jobs[1].emitted.text.splitlines().index(BAD) + 1
     assert any(f"generated GLSL line {line}: " in n for n in errors[0].notes)
     # the same verdict as one validate_glsl call each (less the link step's follow-up, "Missing
-    # entry point" after a failed compile, for the profiles batched without -l)
+    # entry point" after a failed compile, for the profiles processes batch without -l; the
+    # library links each shader, exactly as validate_glsl)
     for job, got in zip(jobs, (first, second, third), strict=True):
         alone = validate_glsl(job.emitted, job.stage, job.profile, entry_span=job.entry_span)
-        if profile != "glsl450":
+        if profile != "glsl450" and mode == "process":
             alone = [d for d in alone if "Linking" not in d.message]
         assert [(d.code, d.message, d.span, d.notes) for d in got] == \
             [(d.code, d.message, d.span, d.notes) for d in alone]
 
 
-def test_many_files_mixed_profiles_stages_and_errors_in_few_processes(monkeypatch: pytest.MonkeyPatch) -> None:
+def test_many_files_mixed_profiles_stages_and_errors_in_few_processes(monkeypatch: pytest.MonkeyPatch,
+                                                                      mode: str) -> None:
     calls = []
     real = glslang.subprocess.run
 
@@ -95,7 +107,7 @@ def test_many_files_mixed_profiles_stages_and_errors_in_few_processes(monkeypatc
                                 Stage.FRAGMENT, profile, span(file, 1)))
             expect.append(span(file, 21) if bad else None)
     found = validate_glsl_batch(jobs, workers=1)
-    assert len(calls) == 1  # one glslangValidator process for all 30
+    assert len(calls) == (1 if mode == "process" else 0)  # one glslangValidator process for all 30, or none
     for got, want in zip(found, expect, strict=True):
         errors = [d for d in got if d.severity == "error"]
         if want is None:
@@ -120,7 +132,7 @@ def test_warnings_stay_with_their_file() -> None:
     assert [(d.code, d.severity, d.span) for d in found[1]] == [("W900", "warning", span("w.py", 21))]
 
 
-def test_glsl450_groups_stages_and_runs_spirv_val_on_each(monkeypatch: pytest.MonkeyPatch) -> None:
+def test_glsl450_groups_stages_and_runs_spirv_val_on_each(monkeypatch: pytest.MonkeyPatch, mode: str) -> None:
     calls = []
     real = glslang.subprocess.run
 
@@ -138,8 +150,12 @@ def test_glsl450_groups_stages_and_runs_spirv_val_on_each(monkeypatch: pytest.Mo
     assert validate_glsl_batch(jobs, workers=1) == [[], [], [], []]
     glslang_calls = [c for c in calls if "glslangValidator" in c[0]]
     spirv_val = [c for c in calls if "spirv-val" in c[0]]
-    assert len(glslang_calls) == 2  # {frag, vert, comp} and {frag}
-    assert len(spirv_val) == 4 and len({c[-1] for c in spirv_val}) >= 3  # one .spv file per stage
+    if mode == "process":
+        assert len(glslang_calls) == 2  # {frag, vert, comp} and {frag}
+        assert len(spirv_val) == 4 and len({c[-1] for c in spirv_val}) >= 3  # one .spv file per stage
+    else:
+        assert glslang_calls == []
+        assert len(spirv_val) == 1  # one process, given the folder of all four modules
 
 
 def test_glsl450_error_is_the_one_validate_glsl_reports() -> None:
@@ -169,8 +185,10 @@ def test_profile_mismatch_raises_like_validate_glsl() -> None:
     assert validate_glsl_batch([]) == []
 
 
-def test_unexplained_failure_falls_back_to_one_process_each(monkeypatch: pytest.MonkeyPatch) -> None:
+def test_unexplained_failure_falls_back_to_one_process_each(monkeypatch: pytest.MonkeyPatch, mode: str) -> None:
     # a batch whose output can't be attributed is redone job by job: same verdicts
+    if mode != "process":
+        pytest.skip("only processes batch output that needs attributing")
     monkeypatch.setattr(glslang, "_compile_many", lambda jobs: None)
     v = VERSIONS["glsl330"]
     found = validate_glsl_batch([GlslJob(frag(v, "a.py"), Stage.FRAGMENT, "glsl330"),

@@ -22,6 +22,7 @@ from shaderkit.backends.common import Emitted
 from shaderkit.diagnostics import NO_SPAN, Diagnostic, Span
 from shaderkit.ir.nodes import Stage
 from shaderkit.targets import load_table
+from shaderkit.validate import glslang_lib
 
 __all__ = ["GlslJob", "ToolNotFoundError", "find_tool", "validate_glsl", "validate_glsl_batch", "validate_spirv"]
 
@@ -99,6 +100,11 @@ class GlslJob:
 def validate_glsl_batch(jobs: Sequence[GlslJob], *, workers: int | None = None) -> list[list[Diagnostic]]:
     """`validate_glsl` for many shaders, with few processes: `result[i]` is job i's diagnostics.
 
+    Where glslang's library sits beside glslangValidator (the cmeel wheel: see `glslang_lib`),
+    every job is compiled and linked alone in this process, with `validate_glsl`'s flags and
+    messages, and all the glsl450 SPIR-V goes to one spirv-val process: no glslangValidator
+    process is started (each spends 0.2-0.55 s on glslang's built-in tables before it reads a
+    shader). Otherwise (or with SHADERKIT_GLSLANG=process), processes, as follows.
     glsl330 and gles300 shaders are compiled together, up to `BATCH_FILES` per glslangValidator
     process: given many files and no `-l`, glslang compiles each on its own and prints each
     file's name before that file's messages, so every message is attributed to its job (and its
@@ -122,6 +128,12 @@ def validate_glsl_batch(jobs: Sequence[GlslJob], *, workers: int | None = None) 
     profiles = load_table("glsl")["profiles"]
     for job in jobs:
         _check_profile(job.emitted, job.profile, profiles)
+    if jobs:
+        folder = glslang_lib.library_folder(_tool("glslangValidator")[0])
+        if folder is not None:
+            if any(j.profile == "glsl450" for j in jobs):
+                find_tool("spirv-val")  # missing: raise before compiling anything
+            return _validate_in_process(folder, jobs)
     results: list[list[Diagnostic] | None] = [None] * len(jobs)
     batched = [i for i, j in enumerate(jobs) if j.profile != "glsl450"]
     vulkan = [i for i, j in enumerate(jobs) if j.profile == "glsl450"]
@@ -158,6 +170,60 @@ def validate_glsl_batch(jobs: Sequence[GlslJob], *, workers: int | None = None) 
         with ThreadPoolExecutor(max_workers=n) as pool:
             list(pool.map(run, tasks))
     return [r if r is not None else [] for r in results]
+
+
+def _validate_in_process(folder: str, jobs: Sequence[GlslJob]) -> list[list[Diagnostic]]:
+    """`validate_glsl_batch` with glslang's library: every job compiled and linked alone, as
+    `validate_glsl` does with glslangValidator (same flags, same messages), then one spirv-val
+    process for all the glsl450 SPIR-V. Identical texts are compiled once (variants share many
+    shaders); each job's messages are mapped through its own source map."""
+    compiled: dict[tuple[str, str, bool], glslang_lib.Compiled] = {}
+    results: list[list[Diagnostic]] = []
+    spirv: dict[int, bytes] = {}  # job -> its SPIR-V, for spirv-val
+    for k, job in enumerate(jobs):
+        key = (job.emitted.text, job.stage.extension, job.profile == "glsl450")
+        c = compiled.get(key)
+        if c is None:
+            c = compiled[key] = glslang_lib.compile_glsl(folder, *key)
+        fallback = job.entry_span or NO_SPAN
+        diags = _glslang_diagnostics(c.log, job.emitted, fallback)
+        if not c.ok and not any(d.severity == "error" for d in diags):
+            diags.append(_unmapped(f"glslang: failed: {c.log.strip()}", fallback))
+        if c.ok and c.spirv is not None:
+            spirv[k] = c.spirv
+        results.append(diags)
+    if spirv:
+        for k, ds in _validate_spirv_many(spirv, {k: jobs[k].entry_span or NO_SPAN for k in spirv}).items():
+            results[k] += ds
+    return results
+
+
+def _validate_spirv_many(binaries: dict[int, bytes], spans: dict[int, Span]) -> dict[int, list[Diagnostic]]:
+    """spirv-val on many SPIR-V binaries: one process given a folder of them (it validates every
+    `.spv` file there); only when that one fails is each validated alone, so every verdict and
+    message is the one `validate_spirv` gives."""
+    tool, env = _tool("spirv-val")
+    distinct: dict[bytes, list[int]] = {}
+    for k, b in binaries.items():
+        distinct.setdefault(b, []).append(k)
+    found: dict[int, list[Diagnostic]] = {k: [] for k in binaries}
+    with tempfile.TemporaryDirectory(prefix="shaderkit-spirv-") as tmp:
+        paths = {}
+        for n, b in enumerate(distinct):
+            paths[n] = Path(tmp, f"{n:04d}.spv")
+            paths[n].write_bytes(b)
+        try:
+            val = subprocess.run([tool, "--target-env", "vulkan1.0", tmp], capture_output=True, text=True,
+                                 timeout=TIMEOUT_S + len(distinct) // 4, env=env)
+            clean = val.returncode == 0 and not (val.stdout + val.stderr).strip()
+        except subprocess.TimeoutExpired:
+            clean = False
+        if clean:
+            return found
+        for n, ks in enumerate(distinct.values()):
+            for k in ks:
+                found[k] = validate_spirv(paths[n], span=spans[k])
+    return found
 
 
 def _write_jobs(folder: str, jobs: Sequence[GlslJob]) -> list[str]:
