@@ -214,7 +214,7 @@ def _validate_spirv_many(binaries: dict[int, bytes], spans: dict[int, Span]) -> 
             paths[n].write_bytes(b)
         try:
             val = subprocess.run([tool, "--target-env", "vulkan1.0", tmp], capture_output=True, text=True,
-                                 timeout=TIMEOUT_S + len(distinct) // 4, env=env)
+                                 errors="replace", timeout=TIMEOUT_S + len(distinct) // 4, env=env)
             clean = val.returncode == 0 and not (val.stdout + val.stderr).strip()
         except subprocess.TimeoutExpired:
             clean = False
@@ -362,7 +362,8 @@ def validate_spirv(path: str | Path, *, span: Span | None = None) -> list[Diagno
     """Run spirv-val (Vulkan 1.0 rules) on a SPIR-V binary; each error is an `E900` at `span`."""
     tool, env = _tool("spirv-val")
     args = [tool, "--target-env", "vulkan1.0", str(path)]
-    val = subprocess.run(args, capture_output=True, text=True, timeout=TIMEOUT_S, env=env)
+    # spirv-val quotes the module's own strings, bytes and all: never let them raise here
+    val = subprocess.run(args, capture_output=True, text=True, errors="replace", timeout=TIMEOUT_S, env=env)
     return _spirv_val_diagnostics(val.stdout + val.stderr, val.returncode, span or NO_SPAN)
 
 
