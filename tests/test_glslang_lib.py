@@ -137,3 +137,15 @@ def test_process_mode_switch_turns_the_library_off(monkeypatch: pytest.MonkeyPat
     monkeypatch.setenv("SHADERKIT_GLSLANG", "process")
     assert glslang_lib.library_folder(glslang._tool("glslangValidator")[0]) is None
     assert glslang_lib.library_folder("/nonexistent/bin/glslangValidator") is None
+
+
+def test_compiles_on_many_threads_match_one_thread() -> None:
+    # glslang in parallel threads (its pool allocator is per thread): the same verdicts, job by job
+    jobs = []
+    for k in range(48):
+        profile, stage, text = CASES[k % len(CASES)]
+        text = text.replace("1.0", f"{k}.0") if k >= len(CASES) else text  # mostly distinct texts
+        jobs.append(GlslJob(mapped(text, f"fx{k}.py"), stage, profile, Span(f"fx{k}.py", 1, 1, 1, 4)))
+    one = validate_glsl_batch(jobs, workers=1)
+    assert [as_tuples(d) for d in validate_glsl_batch(jobs, workers=8)] == [as_tuples(d) for d in one]
+    assert any(one) and not all(one)

@@ -133,7 +133,7 @@ def validate_glsl_batch(jobs: Sequence[GlslJob], *, workers: int | None = None) 
         if folder is not None:
             if any(j.profile == "glsl450" for j in jobs):
                 find_tool("spirv-val")  # missing: raise before compiling anything
-            return _validate_in_process(folder, jobs)
+            return _validate_in_process(folder, jobs, workers)
     results: list[list[Diagnostic] | None] = [None] * len(jobs)
     batched = [i for i, j in enumerate(jobs) if j.profile != "glsl450"]
     vulkan = [i for i, j in enumerate(jobs) if j.profile == "glsl450"]
@@ -172,19 +172,28 @@ def validate_glsl_batch(jobs: Sequence[GlslJob], *, workers: int | None = None) 
     return [r if r is not None else [] for r in results]
 
 
-def _validate_in_process(folder: str, jobs: Sequence[GlslJob]) -> list[list[Diagnostic]]:
+def _validate_in_process(folder: str, jobs: Sequence[GlslJob], workers: int | None) -> list[list[Diagnostic]]:
     """`validate_glsl_batch` with glslang's library: every job compiled and linked alone, as
-    `validate_glsl` does with glslangValidator (same flags, same messages), then one spirv-val
-    process for all the glsl450 SPIR-V. Identical texts are compiled once (variants share many
-    shaders); each job's messages are mapped through its own source map."""
-    compiled: dict[tuple[str, str, bool], glslang_lib.Compiled] = {}
+    `validate_glsl` does with glslangValidator (same flags, same messages), on `workers` threads
+    (default: the CPU count), then one spirv-val process for all the glsl450 SPIR-V. Identical
+    texts are compiled once (variants share many shaders); each job's messages are mapped
+    through its own source map."""
+    keys = list(dict.fromkeys((j.emitted.text, j.stage.extension, j.profile == "glsl450") for j in jobs))
+    n = min(len(keys), workers if workers is not None else (os.cpu_count() or 1))
+
+    def compile_one(key: tuple[str, str, bool]) -> glslang_lib.Compiled:
+        return glslang_lib.compile_glsl(folder, *key)
+
+    if n <= 1:
+        done = [compile_one(k) for k in keys]
+    else:
+        with ThreadPoolExecutor(max_workers=n) as pool:
+            done = list(pool.map(compile_one, keys))
+    compiled = dict(zip(keys, done, strict=True))
     results: list[list[Diagnostic]] = []
     spirv: dict[int, bytes] = {}  # job -> its SPIR-V, for spirv-val
     for k, job in enumerate(jobs):
-        key = (job.emitted.text, job.stage.extension, job.profile == "glsl450")
-        c = compiled.get(key)
-        if c is None:
-            c = compiled[key] = glslang_lib.compile_glsl(folder, *key)
+        c = compiled[(job.emitted.text, job.stage.extension, job.profile == "glsl450")]
         fallback = job.entry_span or NO_SPAN
         diags = _glslang_diagnostics(c.log, job.emitted, fallback)
         if not c.ok and not any(d.severity == "error" for d in diags):

@@ -77,7 +77,7 @@ class _Lib:
     resource: int
 
 
-_LOCK = threading.Lock()  # glslang's pool allocator and symbol tables: one compile at a time
+_LOCK = threading.Lock()  # loading the library and glslang's process initialisation: once
 
 
 @functools.cache
@@ -135,12 +135,14 @@ def library_folder(tool: str) -> str | None:
 def compile_glsl(folder: str, text: str, stage: str, vulkan: bool) -> Compiled:
     """Compile and link `text` alone as a `stage` ("vert", "frag", "comp") shader with the
     library in `folder` (from `library_folder`); with `vulkan`, under Vulkan 1.0 rules, with
-    its SPIR-V."""
+    its SPIR-V. Threads may call it at once: glslang keeps its pool allocator per thread
+    (thread_local) and builds its shared built-in tables under its own lock, and ctypes lets go
+    of the GIL during each call, so compiles run in parallel."""
     with _LOCK:
         lib = _load(folder)
-        if lib is None:
-            raise RuntimeError(f"no usable glslang library in {folder}")
-        return _compile(lib, text, stage, vulkan)
+    if lib is None:
+        raise RuntimeError(f"no usable glslang library in {folder}")
+    return _compile(lib, text, stage, vulkan)
 
 
 def _compile(lib: _Lib, text: str, stage: str, vulkan: bool) -> Compiled:
