@@ -132,7 +132,7 @@ def main() -> None:
 
     exe = Path(sys.executable).parent / "shaderkit"
     with tempfile.TemporaryDirectory() as out, tempfile.TemporaryDirectory() as pyc:
-        cmd = [str(exe), "compile", str(EFFECT), "--target", "all", "-o", out]
+        cmd = [str(exe), "compile", str(EFFECT), "--target", "gpu", "-o", out]
         here = {"PYTHONPATH": os.pathsep.join([str(ROOT), *filter(None, [os.environ.get("PYTHONPATH")])])}
         env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
         env |= {"PYTHONPYCACHEPREFIX": pyc} | here
@@ -149,7 +149,7 @@ def main() -> None:
     print(f"{'  baseline: parse alone':<50} {parse:>8.1f}ms")
     print(f"{'  check alone (text parsed)':<50} {check:>8.1f}ms")
     print(f"{'  four emitters (check subtracted)':<50} {emit:>8.1f}ms")
-    print(f"{'cold `shaderkit compile --target all`':<50} {cold:>8.1f}ms {cold_cpu:>7.1f}ms {'< 400 ms':>10}")
+    print(f"{'cold `shaderkit compile --target gpu`':<50} {cold:>8.1f}ms {cold_cpu:>7.1f}ms {'< 400 ms':>10}")
     print(f"{'  the same without bytecode caching':<50} {src:>8.1f}ms {src_cpu:>7.1f}ms")
     print(f"{'  baseline: `python -c pass`':<50} {py:>8.1f}ms {py_cpu:>7.1f}ms")
     print(f"ratios: compile/parse {uncached / parse:.2f}x, "

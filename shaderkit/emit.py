@@ -59,20 +59,24 @@ def _emit(program: Program, target: str, analyses: Analyses) -> list[Output]:
     raise ValueError(f"unknown target {target!r}")
 
 
+GROUPS = {"all": ALL_TARGETS, "gpu": TEXT_TARGETS}  # `all` is every target, NumPy included
+
+
 def parse_targets(spec: str) -> list[str]:
-    """`glsl330,wgsl` or `all` -> target names; ValueError names an unknown one."""
+    """`glsl330,wgsl`, `gpu` (the four shader languages) or `all` (those and numpy) -> target
+    names; ValueError names an unknown one."""
     names = [t.strip() for t in spec.split(",") if t.strip()]
     out: list[str] = []
     for n in names:
-        if n == "all":
-            out.extend(t for t in TEXT_TARGETS if t not in out)
+        if n in GROUPS:
+            out.extend(t for t in GROUPS[n] if t not in out)
             continue
         if n not in ALL_TARGETS:
             import difflib
 
-            close = difflib.get_close_matches(n, ALL_TARGETS, n=1)
+            close = difflib.get_close_matches(n, [*ALL_TARGETS, *GROUPS], n=1)
             hint = f" (did you mean {close[0]}?)" if close else ""
-            raise ValueError(f"unknown target `{n}`{hint}; targets: {', '.join(ALL_TARGETS)}, all")
+            raise ValueError(f"unknown target `{n}`{hint}; targets: {', '.join(ALL_TARGETS)}, gpu, all")
         if n not in out:
             out.append(n)
     if not out:

@@ -19,13 +19,14 @@ __all__ = ["build_parser", "main"]
 
 EXAMPLES = """\
 examples:
-  shaderkit compile library/crt.py --target all -o out/
+  shaderkit compile library/crt.py --target all -o out/   # every target, numpy included
   shaderkit compile effect.py --target glsl330,wgsl -o out/ --option CURVED=false --json
   shaderkit check library/*.py
   shaderkit compile effect.py --target numpy -o out/     # the NumPy reference module
 
 targets: glsl330 (desktop GL 3.3 core), glsl450 (Vulkan-style, SPIR-V), gles300 (WebGL2),
-         wgsl (WebGPU), numpy (reference module); `all` = the four text targets
+         wgsl (WebGPU), numpy (reference module); `gpu` = the four shader languages (the
+         default), `all` = every target, numpy included
 """
 
 
@@ -49,13 +50,17 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
                        epilog="output: DIR/<effect>.<entry>.<target>.<vert|frag|comp> for GLSL, DIR/<effect>.wgsl,\n"
                               "DIR/<effect>.numpy.py, and DIR/<effect>.reflect.json")
     add_common(c)
-    c.add_argument("--target", "-t", default="all", help="comma-separated targets or `all` (default: all)")
+    c.add_argument("--target", "-t", default="gpu",
+                   help="comma-separated targets, `gpu` (glsl330,glsl450,gles300,wgsl) or `all` (those and numpy); "
+                        "default: gpu")
     c.add_argument("-o", "--output", required=True, metavar="DIR", help="output folder")
     c.set_defaults(run=cmd_compile)
 
     k = sub.add_parser("check", help="compile every variant to every target and validate each output")
     add_common(k)
-    k.add_argument("--target", "-t", default="all", help="comma-separated targets or `all` (default: all)")
+    k.add_argument("--target", "-t", default="gpu",
+                   help="comma-separated targets, `gpu` (glsl330,glsl450,gles300,wgsl) or `all` (those and numpy); "
+                        "default: gpu")
     k.set_defaults(run=cmd_check)
     if command not in _BUILT_IN:
         for name, register in _extra_commands():

@@ -44,7 +44,8 @@ def register(subparsers: Any, common: Callable[[argparse.ArgumentParser], None],
     p.add_argument("--where", action="append", default=[], metavar="EXPR",
                    help="an extra constraint over option names, e.g. \"MODE >= 2 and not SHADOW\"")
     p.add_argument("--target", "-t", default=None,
-                   help="comma-separated targets or `all` (default: all; with --package, only what the packages need)")
+                   help="comma-separated targets, `gpu` (the four shader languages) or `all` (those and numpy); "
+                        "default: gpu; with --package, only what the packages need")
     p.add_argument("-o", "--output", required=True, metavar="DIR", help="output folder")
     p.add_argument("-j", "--jobs", type=int, default=None, metavar="N",
                    help="validation worker processes (default: the number of CPUs; 1 = in this process)")
@@ -143,7 +144,7 @@ def cmd_variants(args: argparse.Namespace) -> int:
     try:
         kinds = [k.strip() for k in args.package.split(",") if k.strip()]
         # --package alone builds only the targets the packages are made from (issue 22 item 5)
-        target_arg = args.target if args.target is not None else ("" if kinds else "all")
+        target_arg = args.target if args.target is not None else ("" if kinds else "gpu")
         try:
             targets = parse_targets(target_arg) if target_arg else []
         except ValueError as e:
