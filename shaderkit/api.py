@@ -6,7 +6,7 @@ import itertools
 from dataclasses import dataclass
 from pathlib import Path
 
-from shaderkit.compiler import Include, check_program, include_paths, load_modules, option_decls
+from shaderkit.compiler import Include, check_program, include_paths, load_modules, option_decls, texture_names
 from shaderkit.diagnostics import Diagnostic, ShaderkitError, Span
 from shaderkit.emit import ALL_TARGETS, GLSL_TARGETS, Analyses, Output, emit_target
 from shaderkit.interface import interface_diagnostics
@@ -134,12 +134,15 @@ class Effect:
         naming the argument, before anything runs: integers outside their 32-bit type, a run
         whose estimated memory is over `SHADERKIT_RUN_MEMORY` (default half the physical
         memory), a texture over the device's size; targets and batches over the device's
-        sizes are tiled (docs/runtime.md, "Limits").
+        sizes are tiled (docs/runtime.md, "Limits"). A texture the effect declares but this
+        variant doesn't sample is ignored (one set of test textures serves every variant); a name
+        the effect doesn't declare at all is refused, with the closest name it has.
         """
         if not isinstance(backend, str) or backend not in ("numpy", "glsl", "wgsl"):
             from shaderkit.runtime.npshader import ShaderInputError
 
             raise ShaderInputError(f"backend must be 'numpy', 'glsl' or 'wgsl', got {backend!r}")
+        textures = self._sampled(entry, textures)
         if backend == "numpy":
             from shaderkit.runtime.numpy_runner import run_numpy
 
@@ -153,6 +156,15 @@ class Effect:
 
             return run_webgpu(self.program, entry, inputs, uniforms, textures, grid)
         raise AssertionError(backend)  # pragma: no cover  (checked above)
+
+
+    def _sampled(self, entry: str, textures: dict | None) -> dict | None:
+        from shaderkit.runtime.inputs import drop_unsampled
+
+        e = next((x for x in self.program.entry_points if x.name == entry), None)
+        if e is None:
+            return textures  # the runner names the entry points
+        return drop_unsampled(textures, e.textures, texture_names(self.modules))  # type: ignore[return-value]
 
 
 def load(path: str | Path, options: dict[str, object] | None = None, include: Include = None) -> Effect:

@@ -79,6 +79,19 @@ def option_decls(modules: ModuleSet) -> dict[str, OptionDecl]:
     return checker.option_decls
 
 
+def texture_names(modules: ModuleSet) -> set[str]:
+    """The names the effect's files declare as `Texture2D(...)` (what any variant may sample),
+    without building code."""
+    return {name for m in modules.modules.values() for name, stmt in m.decls.items() if _is_call(stmt, "Texture2D")}
+
+
+def _is_call(stmt, fn: str) -> bool:
+    from shaderkit.frontend import ast
+
+    value = getattr(stmt, "value", None)
+    return isinstance(value, ast.Call) and isinstance(value.func, ast.Name) and value.func.id == fn
+
+
 def _is_option(stmt) -> bool:
     from shaderkit.frontend import ast
 

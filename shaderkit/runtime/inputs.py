@@ -15,8 +15,9 @@ columns here. A tuple of tuples is taken as columns, the IR's (and the declared 
 
 from __future__ import annotations
 
+import difflib
 import math
-from collections.abc import Mapping
+from collections.abc import Collection, Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -29,7 +30,7 @@ from shaderkit.runtime.limits import check_memory
 from shaderkit.runtime.npshader import ShaderInputError, Texture, as_array, check_range
 
 __all__ = ["Checked", "Interface", "Prepared", "ShaderInputError", "check_call", "check_entry", "check_grid",
-           "check_run_memory",
+           "check_run_memory", "did_you_mean", "drop_unsampled",
            "entry_discards", "interface", "prepare", "rgba"]
 
 
@@ -59,6 +60,26 @@ def _lead_candidates(arr: np.ndarray, shape: tuple[int, ...]) -> list[tuple[int,
     elif arr.shape[arr.ndim - len(shape) :] == shape:
         out.append(arr.shape[: arr.ndim - len(shape)])
     return [c for c in out if len(c) in (1, 2)]
+
+
+def did_you_mean(name: str, known: Collection[str]) -> str:
+    """` (did you mean 'x'?)` for the closest known name, or nothing."""
+    close = difflib.get_close_matches(name, sorted(known), n=1, cutoff=0.6)
+    return f" (did you mean {close[0]!r}?)" if close else ""
+
+
+def drop_unsampled(textures: Mapping[str, Any] | None, sampled: Collection[str],
+                   declared: Collection[str]) -> Mapping[str, Any] | None:
+    """`textures` without the ones the effect declares but this variant's entry doesn't sample,
+    so one set of test textures serves every variant; a name the effect doesn't declare at all
+    is refused here, with the closest declared one."""
+    if not isinstance(textures, Mapping):
+        return textures  # check_call names the wrong type
+    for k in textures:
+        if isinstance(k, str) and k not in sampled and k not in declared:
+            raise ShaderInputError(f"the effect declares no texture {k!r}{did_you_mean(k, declared)}; "
+                                   f"its textures: {', '.join(sorted(declared)) or 'none'}")
+    return {k: v for k, v in textures.items() if k in sampled or k not in declared}
 
 
 def _instance_for(key: str, uniforms: dict[str, str]) -> str | None:
@@ -190,7 +211,8 @@ def check_call(
         if k not in accepted:
             kinds = ", ".join(sorted(accepted)) or "none"
             why = " (a builtin computed by the runner)" if k in fields else ""
-            raise ShaderInputError(f"entry {entry!r} has no stage input {k!r}{why}; its inputs: {kinds}")
+            hint = "" if why else did_you_mean(k, accepted)
+            raise ShaderInputError(f"entry {entry!r} has no stage input {k!r}{why}{hint}; its inputs: {kinds}")
     for k, f in fields.items():
         if f.get("required") and k not in given:
             raise ShaderInputError(
@@ -268,7 +290,8 @@ def _check_uniforms(entry: str, meta: dict[str, Any], blocks: dict[str, Any],
         if not owners:
             known = sorted({f for b in meta["uniforms"].values() for f in blocks[b]["fields"]})
             raise ShaderInputError(
-                f"entry {entry!r} reads no uniform {k!r}" + (f"; uniform fields: {', '.join(known)}" if known else "")
+                f"entry {entry!r} reads no uniform {k!r}{did_you_mean(k, [*known, *meta['uniforms']])}"
+                + (f"; uniform fields: {', '.join(known)}" if known else "")
             )
         if len(owners) > 1:
             raise ShaderInputError(f"uniform field {k!r} is in several blocks; pass {{block: {{...}}}}")
@@ -290,7 +313,8 @@ def _check_textures(entry: str, meta: dict[str, Any], textures: dict[str, Any]) 
         inst = k if k in tex_meta else next((i for i, t in tex_meta.items() if t["texture"] == k), None)
         if inst is None:
             raise ShaderInputError(
-                f"entry {entry!r} samples no texture {k!r}; its textures: {', '.join(tex_meta) or 'none'}"
+                f"entry {entry!r} samples no texture {k!r}{did_you_mean(k, tex_meta)}; "
+                f"its textures: {', '.join(tex_meta) or 'none'}"
             )
         if not isinstance(v, Texture):
             a = as_array(v, f"texture {k!r}")
