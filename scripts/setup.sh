@@ -7,6 +7,7 @@ PYTHON="${PYTHON:-python3}"
 # WebGPU runs on Vulkan's lavapipe when Debian's mesa-vulkan-drivers is there (root + apt),
 # and on wgpu's OpenGL adapter over Mesa EGL otherwise.
 if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1 && ! dpkg -s mesa-vulkan-drivers >/dev/null 2>&1; then
+  echo "setup: installing mesa-vulkan-drivers with apt-get (lavapipe, for WebGPU; about a minute)" >&2
   (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq mesa-vulkan-drivers) >/dev/null 2>&1 \
     || echo "note: could not install mesa-vulkan-drivers; WebGPU will use its OpenGL adapter" >&2
 fi
@@ -35,8 +36,10 @@ if [ ! -d "$ROOT/tests/browser/node_modules/three" ]; then
   fi
 fi
 if [ ! -x "$VENV/bin/python" ]; then
+  echo "setup: creating the virtual environment $VENV" >&2
   "$PYTHON" -m venv "$VENV"
 fi
+echo "setup: pip install -e .[test] into $VENV (lark, numpy, moderngl, wgpu, validators; first run a few minutes)" >&2
 "$VENV/bin/python" -m pip install -q --disable-pip-version-check -e "$ROOT[test]"
 export PATH="$VENV/bin:$PATH"
 cd "$ROOT"
