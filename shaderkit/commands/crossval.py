@@ -1,7 +1,8 @@
 """`shaderkit crossval`: every entry point of every variant on every backend, against NumPy.
 
     shaderkit crossval FILE... [--size N] [--json] [--images DIR] [--backend numpy,glsl,wgsl]
-                       [-I DIR] [--option NAME=VALUE]
+                       [-I DIR] [--option NAME=VALUE] [--uniform NAME=VALUE] [--texture NAME=FILE]
+                       [--tolerance [ENTRY=]ATOL]
 
 Exit status: 0 all pass, 1 any failure (a mismatch, NaN/Inf, a driver error, or a backend that
 could not start under SHADERKIT_REQUIRE_ALL=1), 2 a malformed command line. The run itself is
@@ -29,11 +30,16 @@ examples:
   shaderkit crossval library/*.py                      # every variant, entry and backend at 64x64
   shaderkit crossval library/crt.py --size 128 --images out/crt --json
   shaderkit crossval fx.py --backend numpy,wgsl --option MODE=2
+  shaderkit crossval dissolve.py --uniform amount=0.4 --uniform tint=1,0.5,0 --texture noise_tex=noise.png
+  shaderkit crossval fx.py --tolerance fx_fs=2e-3                 # one entry's absolute tolerance
 
 verdicts: pass, FAIL (outside the tolerance), NaN (NaN/Inf in an output; never compared as a
 number), error (the driver rejected the shader), skip (backend or stage unavailable: the reason
 is given; SHADERKIT_REQUIRE_ALL=1 makes a backend that can't start a failure). Tolerances per
-built-in family are in docs/runtime.md.
+built-in family are in docs/runtime.md; an effect may set its own with a module constant
+`CROSSVAL_TOLERANCE = 2e-3` (every entry) or `CROSSVAL_TOLERANCE_<entry> = 2e-3` (one entry),
+and --tolerance overrides both. A FAIL row is followed by why: per output the lanes outside
+the tolerance, the worst lane and both values there, and discards that differ.
 """
 
 
@@ -49,6 +55,15 @@ def register(subparsers: Any, common: Callable[[argparse.ArgumentParser], None],
                    help="write every output as PNG, and a heat map of the difference for each failure")
     p.add_argument("--tolerance-scale", type=float, default=1.0, metavar="F",
                    help="multiply every absolute tolerance by F (e.g. 4 on GPUs with 8-bit filtering weights)")
+    p.add_argument("--uniform", action="append", default=[], metavar="NAME=VALUE",
+                   help="run at this uniform value (vectors and matrices as comma lists, a matrix row by row; "
+                        "BLOCK.NAME picks a block); every entry that reads NAME gets it")
+    p.add_argument("--texture", action="append", default=[], metavar="NAME=FILE",
+                   help="sample this picture (PNG, row 0 at the bottom: the file's last line is v = 0) "
+                        "instead of the procedural texture")
+    p.add_argument("--tolerance", action="append", default=[], metavar="[ENTRY=]ATOL",
+                   help="absolute tolerance for ENTRY (or every entry), instead of its family's and the "
+                        "effect's CROSSVAL_TOLERANCE")
     p.set_defaults(run=_run)
 
 
@@ -63,6 +78,28 @@ def _run(args: argparse.Namespace) -> int:
     with staged_folder(args.images) as staging:
         args.images = str(staging)
         return cmd_crossval(args)
+
+
+def _user_values(args: argparse.Namespace) -> Any:
+    from shaderkit.crossval.user import UserValueError, UserValues, read_textures
+
+    uniforms: dict[str, str] = {}
+    for pair in getattr(args, "uniform", []) or []:
+        name, eq, value = pair.partition("=")
+        if not eq or not name.strip() or not value.strip():
+            raise UserValueError(f"--uniform expects NAME=VALUE, got {pair!r}")
+        uniforms[name.strip()] = value
+    tolerances: dict[str, float] = {}
+    for item in getattr(args, "tolerance", []) or []:
+        entry, _, text = item.rpartition("=")
+        try:
+            atol = float(text)
+        except ValueError:
+            atol = float("nan")
+        if not atol > 0 or atol == float("inf"):
+            raise UserValueError(f"--tolerance expects [ENTRY=]ATOL with ATOL a positive number, got {item!r}")
+        tolerances[entry.strip()] = atol
+    return UserValues(uniforms, read_textures(getattr(args, "texture", []) or []), tolerances)
 
 
 def cmd_crossval(args: argparse.Namespace) -> int:
@@ -81,11 +118,14 @@ def cmd_crossval(args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
     if not args.tolerance_scale > 0:
         raise UsageError("--tolerance-scale must be positive")
+    from shaderkit.crossval.user import UserValueError
+
     try:
+        user = _user_values(args)
         rows = crossval(args.files, args.size, names, args.include, parse_options(args.option), args.images,
                         progress=None if args.json else (lambda r: print(format_row(r), flush=True)),
-                        tolerance_scale=args.tolerance_scale)
-    except ShaderInputError as exc:  # --size over the memory limit, found before allocating
+                        tolerance_scale=args.tolerance_scale, user=user)
+    except (ShaderInputError, UserValueError) as exc:  # --size over the memory limit, a bad --uniform ...
         raise UsageError(str(exc)) from None
     failed = [r for r in rows if r.failed or (require_all and r.unavailable)]
     if args.json:

@@ -43,8 +43,11 @@ def format_row(r: Row) -> str:
         return "-" if x is None else f"{x:.3g}"
 
     verdict = r.verdict if r.verdict not in ("skip", "error") else f"{r.verdict}: {r.reason.splitlines()[0][:60]}"
-    return (f"{r.effect:<12} {r.entry:<16} {opts:<28} {r.backend:<6} {num(r.max_abs):>9} {num(r.p99):>9} "
+    line = (f"{r.effect:<12} {r.entry:<16} {opts:<28} {r.backend:<6} {num(r.max_abs):>9} {num(r.p99):>9} "
             f"{r.family:<14} {verdict:<10} {r.driver}")
+    if r.verdict in ("FAIL", "NaN") and r.reason:  # why, under the row: lanes, worst lane, values
+        line += "".join(f"\n    {part}" for part in r.reason.splitlines())
+    return line
 
 
 HEADER = (f"{'effect':<12} {'entry':<16} {'variant':<28} {'backend':<6} {'max abs':>9} {'p99':>9} "

@@ -1,11 +1,13 @@
 """The run: every entry point of every variant on every backend, against NumPy.
 
     shaderkit crossval FILE... [--size N] [--json] [--images DIR] [--backend numpy,glsl,wgsl]
-                       [-I DIR] [--option NAME=VALUE]
+                       [-I DIR] [--option NAME=VALUE] [--uniform NAME=VALUE] [--texture NAME=FILE]
+                       [--tolerance [ENTRY=]ATOL]
 
 Deterministic inputs (seeded by effect and entry name; see `make_case`), uniforms at their
-defaults, procedural textures; each output compared with the NumPy reference under the
-tolerance of the built-in families the entry reaches (`TOLERANCES`, docs/runtime.md). Exit
+defaults and procedural textures unless the user gives theirs (`UserValues`); each output
+compared with the NumPy reference under the tolerance of the built-in families the entry
+reaches (`TOLERANCES`, docs/runtime.md) or the user's override. Exit
 status: 0 all pass, 1 any failure (a mismatch, NaN/Inf, a driver error, or a backend that
 could not start under SHADERKIT_REQUIRE_ALL=1), 2 a malformed command line.
 """
@@ -27,6 +29,7 @@ from shaderkit.crossval.images import variant_tag, write_images
 from shaderkit.crossval.inputs import make_case
 from shaderkit.crossval.report import Row
 from shaderkit.crossval.tolerance import family_of
+from shaderkit.crossval.user import UserValueError, UserValues, effect_tolerances, known_names
 from shaderkit.diagnostics import ShaderkitError
 from shaderkit.ir import nodes as ir
 from shaderkit.runtime.inputs import check_run_memory
@@ -36,13 +39,19 @@ __all__ = ["crossval"]
 
 def crossval(paths: list[str], size: int = 64, backends: list[str] | None = None, include: list[str] | None = None,
              options: dict[str, object] | None = None, images: str | None = None,
-             progress: Callable[[Row], None] | None = None, tolerance_scale: float = 1.0) -> list[Row]:
+             progress: Callable[[Row], None] | None = None, tolerance_scale: float = 1.0,
+             user: UserValues | None = None) -> list[Row]:
     """Rows for every (effect, variant, entry, backend): NumPy's as `reference`, the others
     compared with it; a backend that could not start gives `skip` rows with the reason.
     `tolerance_scale` multiplies every absolute tolerance (hardware filtering and LOD are
-    coarser than llvmpipe's; see docs/runtime.md)."""
+    coarser than llvmpipe's; see docs/runtime.md). `user`: uniforms, textures and tolerance
+    overrides to use instead; a uniform or texture no entry reads raises `UserValueError`
+    before anything runs."""
     from shaderkit.api import load
 
+    user = user or UserValues()
+    bases = [load(path, options, include) for path in paths]
+    _check_user_names(bases, user)
     names = list(backends or BACKENDS)
     started, failed = start_backends(names)
     by_name = {b.name: b for b in started}
@@ -54,15 +63,16 @@ def crossval(paths: list[str], size: int = 64, backends: list[str] | None = None
             progress(row)
 
     try:
-        for path in paths:
-            base = load(path, options, include)
+        for base in bases:
+            constants = effect_tolerances(base)
             pinned = dict(options or {})
             variants = [v for v in base.option_space() if all(str(v.get(k)).lower() == str(val).lower()
                                                               for k, val in pinned.items())] or [base.options]
             for values in variants:
                 effect = base.variant(**values)
                 for ep in effect.program.entry_points:
-                    _run_entry(effect, ep, values, size, names, by_name, failed, images, emit, tolerance_scale)
+                    _run_entry(effect, ep, values, size, names, by_name, failed, images, emit, tolerance_scale,
+                               user, constants)
     finally:
         for b in started:
             b.close()
@@ -71,13 +81,18 @@ def crossval(paths: list[str], size: int = 64, backends: list[str] | None = None
 
 def _run_entry(effect: Any, ep: ir.EntryPoint, values: dict[str, object], size: int, names: list[str],
                by_name: dict[str, Backend], failed: dict[str, str], images: str | None,
-               emit: Callable[[Row], None], tolerance_scale: float = 1.0) -> None:
+               emit: Callable[[Row], None], tolerance_scale: float = 1.0, user: UserValues | None = None,
+               constants: dict[str, float] | None = None) -> None:
+    user = user or UserValues()
     lanes = size * size if ep.stage is not ir.Stage.COMPUTE else math.prod(
         -(-s // w) * w for s, w in zip((size, size, 1), ep.workgroup_size, strict=True))
     check_run_memory(effect.program, ep.name, lanes, f"crossval --size {size}, entry {ep.name!r}")  # before make_case
     case = make_case(effect.program, ep.name, size)
-    tol = family_of(effect.program, ep.name).scaled(tolerance_scale)
-    kw = {"inputs": case.inputs, "textures": case.textures, "grid": case.grid}
+    family = family_of(effect.program, ep.name)
+    override = user.tolerance_for(effect.program, ep.name, family, constants or {})
+    tol = override or family.scaled(tolerance_scale)
+    kw = {"inputs": case.inputs, "textures": {**case.textures, **user.textures_for(ep)}, "grid": case.grid,
+          "uniforms": user.uniforms_for(effect.program, ep)}
     ref: dict[str, np.ndarray] | None = None
     stem = f"{effect.name}.{variant_tag(values)}.{ep.name}"
     common = dict(effect=effect.name, entry=ep.name, stage=case.stage, variant=dict(values), family=tol.family)
@@ -109,13 +124,66 @@ def _run_entry(effect: Any, ep: ir.EntryPoint, values: dict[str, object], size: 
             emit(Row(**common, backend=name, verdict="skip", driver=b.describe(), seconds=dt,
                      reason="no NumPy reference to compare with (add numpy to --backend)"))
             continue
-        btol = b.tolerance(tol, effect.program, ep.name)
-        verdict, stats = compare(ref, out, btol)
+        btol = tol if override is not None else b.tolerance(tol, effect.program, ep.name)
+        verdict, stats = compare(ref, out, btol, {"fragment": 2, "vertex": 1, "compute": 3}[case.stage])
         floats = [s for s in stats.values() if "max_abs" in s]
         row = Row(**{**common, "family": btol.family}, backend=name, verdict=verdict, driver=b.describe(),
-                  outputs=stats, seconds=dt,
+                  outputs=stats, seconds=dt, reason=why_failed(stats, btol) if verdict != "pass" else "",
                   max_abs=max((s["max_abs"] for s in floats), default=None),
                   p99=max((s["p99"] for s in floats), default=None))
         emit(row)
         if images:
             write_images(Path(images), f"{stem}.{name}", case.stage, out, ref, row.failed)
+
+
+def _check_user_names(effects: list[Any], user: UserValues) -> None:
+    """Every --uniform and --texture name is read by some entry of some variant."""
+    if not user.uniforms and not user.textures:
+        return
+    known: dict[str, set[str]] = {"uniform": set(), "texture": set()}
+    for base in effects:
+        for values in base.option_space() or [base.options]:
+            program = base.variant(**values).program
+            for kind, found in known_names(program).items():
+                known[kind] |= found
+            for ep in program.entry_points:
+                user.uniforms_for(program, ep)  # marks what it uses; a bad value raises here
+                user.textures_for(ep)
+    problems = user.unused(known)
+    if problems:
+        raise UserValueError("\n".join(problems))
+
+
+def _lane_text(lane: list[int]) -> str:
+    if len(lane) == 2:
+        return f"row {lane[0]} column {lane[1]}"
+    if len(lane) == 3:
+        return f"z {lane[0]} y {lane[1]} x {lane[2]}"
+    return f"invocation {lane[0]}"
+
+
+def _vec(v: list[Any]) -> str:
+    text = ", ".join(f"{x:.6g}" if isinstance(x, float) else str(x) for x in v)
+    return text if len(v) == 1 else f"({text})"
+
+
+def why_failed(stats: dict[str, Any], tol: Any) -> str:
+    """Why a row failed, one line per output: how many lanes, the worst lane and both values,
+    discards that differ."""
+    parts = []
+    for name, s in stats.items():
+        if "error" in s:
+            parts.append(f"{name}: {s['error']}")
+        elif name == "discarded" and s.get("differ"):
+            parts.append(f"discarded: {s['differ']} of {s['of']} lanes differ (first at {_lane_text(s['first'])}: "
+                         f"reference {'discards' if s['reference'] else 'keeps'}, backend "
+                         f"{'discards' if s['backend'] else 'keeps'})")
+        elif "nonfinite_backend" in s:
+            parts.append(f"{name}: NaN/Inf in {s['nonfinite_backend']} backend and {s['nonfinite_reference']} "
+                         "reference values")
+        elif "worst" in s:
+            w = s["worst"]
+            bound = f" outside {tol.atol:g}" if "outside" in s else " differ"
+            parts.append(f"{name}: {s['lanes']} lanes{bound}; worst at {_lane_text(w['lane'])}: "
+                         f"got {_vec(w['backend'])}, reference {_vec(w['reference'])}")
+    return "\n".join(parts)
