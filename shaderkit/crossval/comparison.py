@@ -25,10 +25,13 @@ def _values(a: np.ndarray) -> list[Any]:
 
 
 def compare(ref: dict[str, np.ndarray], out: dict[str, np.ndarray], tol: Tolerance,
-            lead_ndim: int = 2) -> tuple[str, dict[str, Any]]:
+            lead_ndim: int = 2, boundary: np.ndarray | None = None) -> tuple[str, dict[str, Any]]:
     """Verdict and per-output statistics of `out` against the reference `ref`. `lead_ndim`: the
     lane axes leading each output (fragment 2: row, column; vertex 1; compute 3: z, y, x); a
-    failing output names its worst lane and both values there, a discard mismatch its first lane."""
+    failing output names its worst lane and both values there, a discard mismatch its first lane.
+    `boundary`: lanes (a lead-shaped bool mask) where a comparison deciding a discard or a
+    returned value is within the tolerance of its threshold; a mismatch there is counted as
+    `boundary`, not a failure."""
     stats: dict[str, Any] = {}
     verdict = "pass"
     alive = None
@@ -36,11 +39,13 @@ def compare(ref: dict[str, np.ndarray], out: dict[str, np.ndarray], tol: Toleran
         dr, do = ref["discarded"], out.get("discarded")
         if do is None or do.shape != dr.shape:
             return "FAIL", {"discarded": {"error": "missing or misshapen discard mask"}}
-        differ = int((dr != do).sum())
-        stats["discarded"] = {"differ": differ, "of": int(dr.size)}
-        if differ:
+        mismatch = dr != do
+        real = mismatch & ~boundary if boundary is not None else mismatch
+        stats["discarded"] = {"differ": int(real.sum()), "of": int(dr.size),
+                              "boundary": int((mismatch & ~real).sum())}
+        if real.any():
             verdict = "FAIL"
-            first = int(np.flatnonzero(dr != do)[0])
+            first = int(np.flatnonzero(real)[0])
             stats["discarded"].update(first=_lane(first, dr.shape), reference=bool(dr.flat[first]),
                                       backend=bool(do.flat[first]))
         alive = ~(dr | do)
@@ -54,6 +59,7 @@ def compare(ref: dict[str, np.ndarray], out: dict[str, np.ndarray], tol: Toleran
             verdict = "FAIL"
             continue
         lanes = e.shape[:lead_ndim]
+        near = None if boundary is None else boundary.reshape(-1)
         if alive is not None:
             lane_ids = np.flatnonzero(alive.reshape(-1))
             a, e = a[alive], e[alive]
@@ -75,10 +81,15 @@ def compare(ref: dict[str, np.ndarray], out: dict[str, np.ndarray], tol: Toleran
             continue
         err = np.abs(a.astype(np.float64) - e.astype(np.float64))
         ok = tol.ok(a, e)
+        at_boundary = 0
+        if near is not None:  # a lane whose decision sat at its threshold: tolerated, counted
+            lane_near = near[lane_ids].reshape((-1,) + (1,) * (ok.ndim - 1))
+            at_boundary = int((~ok.reshape(ok.shape[0], -1).all(-1) & lane_near.reshape(-1)).sum())
+            ok = ok | lane_near
         rel = err / np.maximum(1.0, np.abs(e.astype(np.float64)))
         stats[name] = {"max_abs": float(err.max(initial=0.0)), "p99": _p99(err),
                        "max_rel": float(rel.max(initial=0.0)), "max_ulp": int(ulp_diff(a, e).max(initial=0)),
-                       "outside": int((~ok).sum())}
+                       "outside": int((~ok).sum()), "boundary": at_boundary}
         if not ok.all():
             verdict = "FAIL" if verdict == "pass" else verdict
             stats[name].update(_worst(a, e, np.where(ok, 0.0, err), lane_ids, lanes))

@@ -35,7 +35,7 @@ def _to_image(a: np.ndarray, stage: str) -> np.ndarray:
     return (x[::-1] * 255.0 + 0.5).astype(np.uint8)  # row 0 at the bottom of the picture
 
 
-def _heat(err: np.ndarray, stage: str, scale: float) -> np.ndarray:
+def _heat(err: np.ndarray, stage: str, scale: float, boundary: np.ndarray | None = None) -> np.ndarray:
     e = err.reshape(err.shape[: (1 if stage == "vertex" else 3 if stage == "compute" else 2)] + (-1,)).max(-1)
     if stage == "vertex":
         side = int(np.ceil(np.sqrt(e.shape[0])))
@@ -46,11 +46,15 @@ def _heat(err: np.ndarray, stage: str, scale: float) -> np.ndarray:
         e = e[0]
     t = np.clip(np.nan_to_num(e / scale, nan=1.0, posinf=1.0), 0.0, 1.0)
     rgb = np.stack([np.clip(3 * t, 0, 1), np.clip(3 * t - 1, 0, 1), np.clip(3 * t - 2, 0, 1)], -1)
+    if boundary is not None and boundary.shape == rgb.shape[:2]:
+        rgb[boundary & (t > 0)] = (0.0, 0.6, 1.0)  # tolerated at a discard/branch threshold: blue
     return (rgb[::-1] * 255 + 0.5).astype(np.uint8)  # black -> red -> yellow -> white
 
 
 def write_images(folder: Path, stem: str, stage: str, outputs: dict[str, np.ndarray],
-                 ref: dict[str, np.ndarray] | None, failed: bool) -> None:
+                 ref: dict[str, np.ndarray] | None, failed: bool, boundary: np.ndarray | None = None) -> None:
+    """Every output as a PNG; with `failed`, a heat map of each output's difference (boundary
+    lanes blue) and of the discard mask's (`discarded.diff.png`: red fails, blue boundary)."""
     from PIL import Image
 
     folder.mkdir(parents=True, exist_ok=True)
@@ -61,10 +65,16 @@ def write_images(folder: Path, stem: str, stage: str, outputs: dict[str, np.ndar
             img = _to_image(a, stage)
         if img is not None:
             Image.fromarray(img).save(folder / f"{stem}.{name}.png")
-        if failed and ref is not None and name in ref and name != "discarded" and a.shape == ref[name].shape:
-            err = np.abs(a.astype(np.float64) - ref[name].astype(np.float64))
-            scale = float(np.nanmax(np.where(np.isfinite(err), err, 0))) or 1.0
-            Image.fromarray(_heat(err, stage, scale)).save(folder / f"{stem}.{name}.diff.png")
+        if not failed or ref is None or name not in ref or a.shape != ref[name].shape:
+            continue
+        if name == "discarded":
+            if a.ndim == 2:
+                differ = (a != ref[name]).astype(np.float64)
+                Image.fromarray(_heat(differ[..., None], stage, 1.0, boundary)).save(folder / f"{stem}.{name}.diff.png")
+            continue
+        err = np.abs(a.astype(np.float64) - ref[name].astype(np.float64))
+        scale = float(np.nanmax(np.where(np.isfinite(err), err, 0))) or 1.0
+        Image.fromarray(_heat(err, stage, scale, boundary)).save(folder / f"{stem}.{name}.diff.png")
 
 
 def variant_tag(options: dict[str, object]) -> str:

@@ -24,6 +24,7 @@ class Row:
     reason: str = ""
     seconds: float = 0.0
     unavailable: bool = False  # skipped because the backend could not start
+    boundary: int = 0  # lanes tolerated at a discard/branch threshold (most of any one output)
 
     @property
     def failed(self) -> bool:
@@ -33,7 +34,7 @@ class Row:
         return {"effect": self.effect, "entry": self.entry, "stage": self.stage, "variant": self.variant,
                 "backend": self.backend, "verdict": self.verdict, "driver": self.driver, "max_abs": self.max_abs,
                 "p99": self.p99, "tolerance": self.family, "outputs": self.outputs, "reason": self.reason,
-                "seconds": round(self.seconds, 4)}
+                "boundary": self.boundary, "seconds": round(self.seconds, 4)}
 
 
 def format_row(r: Row) -> str:
@@ -45,7 +46,7 @@ def format_row(r: Row) -> str:
     verdict = r.verdict if r.verdict not in ("skip", "error") else f"{r.verdict}: {r.reason.splitlines()[0][:60]}"
     line = (f"{r.effect:<12} {r.entry:<16} {opts:<28} {r.backend:<6} {num(r.max_abs):>9} {num(r.p99):>9} "
             f"{r.family:<14} {verdict:<10} {r.driver}")
-    if r.verdict in ("FAIL", "NaN") and r.reason:  # why, under the row: lanes, worst lane, values
+    if r.verdict in ("FAIL", "NaN", "pass") and r.reason:  # why, under the row: lanes, worst lane, values
         line += "".join(f"\n    {part}" for part in r.reason.splitlines())
     return line
 

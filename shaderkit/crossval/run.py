@@ -24,6 +24,7 @@ import numpy as np
 
 from shaderkit.crossval import BACKENDS
 from shaderkit.crossval.backends import Backend, BackendError, start_backends
+from shaderkit.crossval.boundary import boundary_lanes
 from shaderkit.crossval.comparison import compare, nonfinite
 from shaderkit.crossval.images import variant_tag, write_images
 from shaderkit.crossval.inputs import make_case
@@ -94,6 +95,7 @@ def _run_entry(effect: Any, ep: ir.EntryPoint, values: dict[str, object], size: 
     kw = {"inputs": case.inputs, "textures": {**case.textures, **user.textures_for(ep)}, "grid": case.grid,
           "uniforms": user.uniforms_for(effect.program, ep)}
     ref: dict[str, np.ndarray] | None = None
+    boundary: list[np.ndarray | None] | None = None  # made once per entry, on the first failure
     stem = f"{effect.name}.{variant_tag(values)}.{ep.name}"
     common = dict(effect=effect.name, entry=ep.name, stage=case.stage, variant=dict(values), family=tol.family)
     for name in names:
@@ -125,15 +127,24 @@ def _run_entry(effect: Any, ep: ir.EntryPoint, values: dict[str, object], size: 
                      reason="no NumPy reference to compare with (add numpy to --backend)"))
             continue
         btol = tol if override is not None else b.tolerance(tol, effect.program, ep.name)
-        verdict, stats = compare(ref, out, btol, {"fragment": 2, "vertex": 1, "compute": 3}[case.stage])
+        lead_ndim = {"fragment": 2, "vertex": 1, "compute": 3}[case.stage]
+        verdict, stats = compare(ref, out, btol, lead_ndim)
+        if verdict == "FAIL" and case.stage == "fragment":  # at a discard/branch threshold?
+            if boundary is None:
+                boundary = [boundary_lanes(effect.program, ep.name, kw, btol.atol)]
+            if boundary[0] is not None:
+                verdict, stats = compare(ref, out, btol, lead_ndim, boundary[0])
+        at_boundary = max((s.get("boundary", 0) for s in stats.values()), default=0)
         floats = [s for s in stats.values() if "max_abs" in s]
         row = Row(**{**common, "family": btol.family}, backend=name, verdict=verdict, driver=b.describe(),
-                  outputs=stats, seconds=dt, reason=why_failed(stats, btol) if verdict != "pass" else "",
+                  outputs=stats, seconds=dt, boundary=at_boundary,
+                  reason=why_failed(stats, btol) if verdict != "pass" else _boundary_text(stats),
                   max_abs=max((s["max_abs"] for s in floats), default=None),
                   p99=max((s["p99"] for s in floats), default=None))
         emit(row)
         if images:
-            write_images(Path(images), f"{stem}.{name}", case.stage, out, ref, row.failed)
+            write_images(Path(images), f"{stem}.{name}", case.stage, out, ref, row.failed or at_boundary > 0,
+                         boundary[0] if boundary else None)
 
 
 def _check_user_names(effects: list[Any], user: UserValues) -> None:
@@ -167,6 +178,12 @@ def _vec(v: list[Any]) -> str:
     return text if len(v) == 1 else f"({text})"
 
 
+def _boundary_text(stats: dict[str, Any]) -> str:
+    parts = [f"{name}: {s['boundary']} boundary lanes (a discard or branch within the tolerance of its threshold)"
+             for name, s in stats.items() if s.get("boundary")]
+    return "\n".join(parts)
+
+
 def why_failed(stats: dict[str, Any], tol: Any) -> str:
     """Why a row failed, one line per output: how many lanes, the worst lane and both values,
     discards that differ."""
@@ -177,7 +194,8 @@ def why_failed(stats: dict[str, Any], tol: Any) -> str:
         elif name == "discarded" and s.get("differ"):
             parts.append(f"discarded: {s['differ']} of {s['of']} lanes differ (first at {_lane_text(s['first'])}: "
                          f"reference {'discards' if s['reference'] else 'keeps'}, backend "
-                         f"{'discards' if s['backend'] else 'keeps'})")
+                         f"{'discards' if s['backend'] else 'keeps'})"
+                         + (f"; {s['boundary']} more at the threshold (boundary)" if s.get("boundary") else ""))
         elif "nonfinite_backend" in s:
             parts.append(f"{name}: NaN/Inf in {s['nonfinite_backend']} backend and {s['nonfinite_reference']} "
                          "reference values")
