@@ -10,6 +10,7 @@ from typing import Any
 
 import numpy as np
 
+from shaderkit.crossval.inputs import LOSSY_FORMATS
 from shaderkit.crossval.tolerance import HALF_TEXTURES, Tolerance
 from shaderkit.diagnostics import ShaderkitError
 from shaderkit.ir import nodes as ir
@@ -25,6 +26,11 @@ class Backend:
     stages: tuple[str, ...] = ("vertex", "fragment", "compute")
     why_not: dict[str, str] = field(default_factory=dict)
     close: Callable[[], None] = lambda: None
+
+    def texture_format(self) -> str | None:
+        """The lossy format this backend stores textures in (its driver line says which), or None."""
+        text = self.describe()
+        return next((f for f in LOSSY_FORMATS if f"textures {f}" in text), None)
 
     def tolerance(self, base: Tolerance, program: ir.Program, entry: str) -> Tolerance:
         """`base`, floored at the half-float one where this backend's textures are rgba16float."""

@@ -13,7 +13,20 @@ from shaderkit.ir import nodes as ir
 from shaderkit.ir.types import Kind, Scalar, StructType, Vector
 from shaderkit.testing import checker, value_noise
 
-__all__ = ["Case", "make_case", "procedural_texture"]
+__all__ = ["LOSSY_FORMATS", "Case", "make_case", "procedural_texture", "quantise"]
+
+# what a driver's texture format keeps of a float32 texel (rgba32float keeps everything)
+LOSSY_FORMATS = ("rgba16float", "rgba8unorm")
+
+
+def quantise(texture: np.ndarray, fmt: str) -> np.ndarray:
+    """`texture` as a texture of format `fmt` stores it (round to nearest, as uploads do):
+    rgba16float through float16, rgba8unorm to k / 255 with values clamped to [0, 1]."""
+    if fmt == "rgba16float":
+        return texture.astype(np.float16).astype(np.float32)
+    if fmt == "rgba8unorm":
+        return (np.round(np.clip(texture, 0.0, 1.0) * 255.0) / 255.0).astype(np.float32)
+    return texture
 
 
 @dataclass

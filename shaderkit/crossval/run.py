@@ -27,7 +27,7 @@ from shaderkit.crossval.backends import Backend, BackendError, start_backends
 from shaderkit.crossval.boundary import boundary_lanes
 from shaderkit.crossval.comparison import compare, nonfinite
 from shaderkit.crossval.images import variant_tag, write_images
-from shaderkit.crossval.inputs import make_case
+from shaderkit.crossval.inputs import make_case, quantise
 from shaderkit.crossval.report import Row
 from shaderkit.crossval.tolerance import family_of
 from shaderkit.crossval.user import UserValueError, UserValues, effect_tolerances, known_names
@@ -95,7 +95,8 @@ def _run_entry(effect: Any, ep: ir.EntryPoint, values: dict[str, object], size: 
     kw = {"inputs": case.inputs, "textures": {**case.textures, **user.textures_for(ep)}, "grid": case.grid,
           "uniforms": user.uniforms_for(effect.program, ep)}
     ref: dict[str, np.ndarray] | None = None
-    boundary: list[np.ndarray | None] | None = None  # made once per entry, on the first failure
+    boundary: dict[str | None, np.ndarray | None] = {}  # per texture format, made on the first failure
+    quantised: dict[str, tuple[dict[str, np.ndarray], dict[str, Any]]] = {}  # format -> (reference, inputs)
     stem = f"{effect.name}.{variant_tag(values)}.{ep.name}"
     common = dict(effect=effect.name, entry=ep.name, stage=case.stage, variant=dict(values), family=tol.family)
     for name in names:
@@ -126,14 +127,22 @@ def _run_entry(effect: Any, ep: ir.EntryPoint, values: dict[str, object], size: 
             emit(Row(**common, backend=name, verdict="skip", driver=b.describe(), seconds=dt,
                      reason="no NumPy reference to compare with (add numpy to --backend)"))
             continue
+        fmt = b.texture_format() if kw["textures"] else None
+        if fmt is not None:  # the reference samples what this driver stored (docs/runtime.md)
+            if fmt not in quantised:
+                qkw = {**kw, "textures": {t: quantise(a, fmt) for t, a in kw["textures"].items()}}
+                quantised[fmt] = (by_name["numpy"].run(effect, ep.name, **qkw), qkw)
+            ref_b, kw_b = quantised[fmt]
+        else:
+            ref_b, kw_b = ref, kw
         btol = tol if override is not None else b.tolerance(tol, effect.program, ep.name)
         lead_ndim = {"fragment": 2, "vertex": 1, "compute": 3}[case.stage]
-        verdict, stats = compare(ref, out, btol, lead_ndim)
+        verdict, stats = compare(ref_b, out, btol, lead_ndim)
         if verdict == "FAIL" and case.stage == "fragment":  # at a discard/branch threshold?
-            if boundary is None:
-                boundary = [boundary_lanes(effect.program, ep.name, kw, btol.atol)]
-            if boundary[0] is not None:
-                verdict, stats = compare(ref, out, btol, lead_ndim, boundary[0])
+            if fmt not in boundary:
+                boundary[fmt] = boundary_lanes(effect.program, ep.name, kw_b, btol.atol)
+            if boundary[fmt] is not None:
+                verdict, stats = compare(ref_b, out, btol, lead_ndim, boundary[fmt])
         at_boundary = max((s.get("boundary", 0) for s in stats.values()), default=0)
         floats = [s for s in stats.values() if "max_abs" in s]
         row = Row(**{**common, "family": btol.family}, backend=name, verdict=verdict, driver=b.describe(),
@@ -143,8 +152,8 @@ def _run_entry(effect: Any, ep: ir.EntryPoint, values: dict[str, object], size: 
                   p99=max((s["p99"] for s in floats), default=None))
         emit(row)
         if images:
-            write_images(Path(images), f"{stem}.{name}", case.stage, out, ref, row.failed or at_boundary > 0,
-                         boundary[0] if boundary else None)
+            write_images(Path(images), f"{stem}.{name}", case.stage, out, ref_b, row.failed or at_boundary > 0,
+                         boundary.get(fmt))
 
 
 def _check_user_names(effects: list[Any], user: UserValues) -> None:
