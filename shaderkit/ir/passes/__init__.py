@@ -5,6 +5,8 @@
   (which `for` fills a per-iteration table, which walks one).
 - `uniformity.py`: which values are the same in every lane (the NumPy backend's masking).
 - `rewrite.py`: the rebuilding helpers they share.
+- `probes.py`: decision probes (a fragment entry stopped before a deciding `if`, returning the
+  comparison's operands), which crossval runs on NumPy to find lanes at a discard's threshold.
 
 Each pass builds new statement lists and shares the (immutable) expression nodes; none changes
 a node in place, and no backend subclasses an IR node to carry a pass's result.
