@@ -6,7 +6,7 @@ import itertools
 from dataclasses import dataclass
 from pathlib import Path
 
-from shaderkit.compiler import Include, check_program, include_paths, load_modules, option_decls
+from shaderkit.compiler import Include, check_program, include_paths, load_modules, option_decls, texture_names
 from shaderkit.diagnostics import Diagnostic, ShaderkitError, Span
 from shaderkit.emit import ALL_TARGETS, GLSL_TARGETS, Analyses, Output, emit_target
 from shaderkit.interface import interface_diagnostics
@@ -135,10 +135,23 @@ class Effect:
         `shaderkit.runtime.npshader.ShaderInputError` naming the argument, before anything
         runs: integers outside their 32-bit type, a run whose estimated memory is over
         `SHADERKIT_RUN_MEMORY` (default half the physical memory), a texture over the device's
-        size; targets and batches over the device's sizes are tiled (docs/runtime.md, "Limits")."""
+        size; targets and batches over the device's sizes are tiled (docs/runtime.md, "Limits").
+        A texture the effect declares but this variant doesn't sample is ignored (one set of test
+        textures serves every variant); a name the effect doesn't declare at all is refused, with
+        the closest name it has."""
         from shaderkit.runtime.backend import get_backend  # unknown names: the registered ones listed
 
-        return get_backend(backend).run(self, entry, inputs, uniforms, textures, grid)
+        runtime = get_backend(backend)
+        return runtime.run(self, entry, inputs, uniforms, self._sampled(entry, textures), grid)
+
+
+    def _sampled(self, entry: str, textures: dict | None) -> dict | None:
+        from shaderkit.runtime.inputs import drop_unsampled
+
+        e = next((x for x in self.program.entry_points if x.name == entry), None)
+        if e is None:
+            return textures  # the runner names the entry points
+        return drop_unsampled(textures, e.textures, texture_names(self.modules))  # type: ignore[return-value]
 
 
 def load(path: str | Path, options: dict[str, object] | None = None, include: Include = None) -> Effect:
