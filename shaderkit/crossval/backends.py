@@ -53,14 +53,20 @@ def _numpy_backend() -> Backend:
     return Backend("numpy", run, lambda: f"NumPy {np.__version__} (reference)")
 
 
-def _gl_backend() -> Backend:
-    from shaderkit.runtime import gl
+def _registered(name: str, why_not: dict[str, str] | None = None) -> Backend:
+    """A GPU runtime from the registry (`shaderkit.runtime.backend`), as crossval runs it."""
+    from shaderkit.runtime.backend import get_backend
 
-    reason = gl.unavailable_reason()
+    runtime = get_backend(name)
+    reason = runtime.unavailable_reason()
     if reason is not None:
         raise RuntimeError(reason)
-    return Backend("glsl", lambda effect, entry, **kw: gl.run_gl(effect.program, entry, **kw), gl.describe,
-                    ("vertex", "fragment"), {"compute": "glsl330 has no compute stage (NumPy and WebGPU cover it)"})
+    return Backend(name, lambda effect, entry, **kw: runtime.run(effect.program, entry, **kw), runtime.describe,
+                   tuple(runtime.stages), why_not or {})
+
+
+def _gl_backend() -> Backend:
+    return _registered("glsl", {"compute": "glsl330 has no compute stage (NumPy and WebGPU cover it)"})
 
 
 def _wgpu_backend(with_gl: bool) -> Backend:
@@ -68,13 +74,7 @@ def _wgpu_backend(with_gl: bool) -> Backend:
     if with_gl and "gl" in [b.strip().lower() for b in env.split(",")]:
         worker = _WgpuWorker()  # wgpu's GL adapter would break moderngl in this process
         return Backend("wgsl", worker.run, worker.describe, close=worker.close)
-    from shaderkit.runtime import webgpu
-
-    reason = webgpu.unavailable_reason()
-    if reason is not None:
-        raise RuntimeError(reason)
-    return Backend("wgsl", lambda effect, entry, **kw: webgpu.run_webgpu(effect.program, entry, **kw),
-                    webgpu.describe)
+    return _registered("wgsl")
 
 
 class _WgpuWorker:
