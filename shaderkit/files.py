@@ -14,6 +14,20 @@ from pathlib import Path
 from typing import BinaryIO
 
 
+def _fill(fd: int, tmp: str, data: bytes | str | Callable[[BinaryIO], object], public: bool) -> None:
+    """Write `data` (bytes, str as UTF-8, or a callable given the open file) into the temporary
+    `fd` / `tmp`; `public`: the permissions an ordinary new file would have, not 0600."""
+    with os.fdopen(fd, "wb") as f:
+        if callable(data):
+            data(f)
+        else:
+            f.write(data.encode("utf-8") if isinstance(data, str) else data)
+    if public:
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)
+
+
 def write_atomically(path: Path | str, data: bytes | str | Callable[[BinaryIO], object], *,
                      public: bool = False) -> None:
     """Write `data` (bytes, text as UTF-8, or a function writing to the open binary file) to a
@@ -24,15 +38,7 @@ def write_atomically(path: Path | str, data: bytes | str | Callable[[BinaryIO], 
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = _temporary_next_to(path)
     try:
-        with os.fdopen(fd, "wb") as f:
-            if callable(data):
-                data(f)
-            else:
-                f.write(data.encode("utf-8") if isinstance(data, str) else data)
-        if public:
-            umask = os.umask(0)
-            os.umask(umask)
-            os.chmod(tmp, 0o666 & ~umask)
+        _fill(fd, tmp, data, public)
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):
@@ -87,15 +93,7 @@ def write_all(files: Mapping[Path, bytes | str | Callable[[BinaryIO], object]], 
             current = path
             fd, tmp = _temporary_next_to(path)
             temporaries.append((tmp, path))
-            with os.fdopen(fd, "wb") as f:
-                if callable(data):
-                    data(f)
-                else:
-                    f.write(data.encode("utf-8") if isinstance(data, str) else data)
-            if public:
-                umask = os.umask(0)
-                os.umask(umask)
-                os.chmod(tmp, 0o666 & ~umask)
+            _fill(fd, tmp, data, public)
         for _, path in temporaries:  # (a rename onto a folder fails: find it before renaming any)
             current = path
             _replaceable(path)
