@@ -11,6 +11,8 @@ import numpy as np
 
 from shaderkit.ir import nodes as ir
 from shaderkit.ir.types import Kind, Scalar, StructType, Vector
+from shaderkit.runtime.npshader import Texture
+from shaderkit.runtime.textures import mip_chain
 from shaderkit.testing import checker, value_noise
 
 __all__ = ["LOSSY_FORMATS", "Case", "make_case", "procedural_texture", "quantise"]
@@ -19,14 +21,19 @@ __all__ = ["LOSSY_FORMATS", "Case", "make_case", "procedural_texture", "quantise
 LOSSY_FORMATS = ("rgba16float", "rgba8unorm")
 
 
-def quantise(texture: np.ndarray, fmt: str) -> np.ndarray:
-    """`texture` as a texture of format `fmt` stores it (round to nearest, as uploads do):
-    rgba16float through float16, rgba8unorm to k / 255 with values clamped to [0, 1]."""
+def quantise(texture: np.ndarray, fmt: str) -> np.ndarray | Texture:
+    """`texture` as a driver stores it in format `fmt`: every mip level (the runtimes upload
+    `mip_chain(texture)`) rounded to nearest on its own, rgba16float through float16, rgba8unorm
+    to k / 255 with values clamped to [0, 1] (rounding the base alone and filtering that is not
+    the same: the reference then differs at the coarse levels a small target samples)."""
+    if fmt not in LOSSY_FORMATS:
+        return texture
+    levels = mip_chain(texture)
     if fmt == "rgba16float":
-        return texture.astype(np.float16).astype(np.float32)
-    if fmt == "rgba8unorm":
-        return (np.round(np.clip(texture, 0.0, 1.0) * 255.0) / 255.0).astype(np.float32)
-    return texture
+        levels = [lvl.astype(np.float16).astype(np.float32) for lvl in levels]
+    elif fmt == "rgba8unorm":
+        levels = [(np.round(np.clip(lvl, 0.0, 1.0) * 255.0) / 255.0).astype(np.float32) for lvl in levels]
+    return Texture.from_levels(levels)
 
 
 @dataclass

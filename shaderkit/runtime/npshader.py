@@ -737,6 +737,20 @@ class Texture:
         """The mip chain this texture samples (`mip_chain(image)`)."""
         return self._data.levels
 
+    @classmethod
+    def from_levels(cls, levels: list[np.ndarray], filter: str = "linear", wrap: str = "repeat") -> Texture:
+        """A texture whose whole mip chain is given (level 0 first, each level the shape
+        `mip_chain` makes): what a driver holds after storing each level in a lossy format."""
+        t = cls(levels[0], filter, wrap)
+        data = t._data
+        shapes = [tuple(np.shape(lvl)[:2]) for lvl in levels]  # (this module's `any` is the shader built-in)
+        if shapes != [data.level_shape(k) for k in range(data.level_count())]:
+            raise ShaderInputError(f"a mip chain of a {data.image.shape[0]}x{data.image.shape[1]} image has "
+                                   f"{data.level_count()} levels, halving; got {[np.shape(x) for x in levels]}")
+        data._levels = [data.image, *(np.array(lvl, dtype=F32, order="C").reshape(data.level_shape(k) + (-1,))
+                                      for k, lvl in enumerate(levels) if k > 0)]
+        return t
+
     def with_sampler(self, filter: str, wrap: str) -> Texture:
         """The same image (and cached mip chain) with another sampler state."""
         return Texture(None, filter, wrap, _data=self._data)

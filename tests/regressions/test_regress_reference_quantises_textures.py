@@ -17,15 +17,29 @@ import numpy as np
 
 from shaderkit.crossval.backends import Backend
 from shaderkit.crossval.inputs import quantise
+from shaderkit.runtime.textures import mip_chain
 
 ROOT = Path(__file__).resolve().parents[2]
 
 
 def test_quantise_rounds_as_the_formats_store() -> None:
     t = np.array([[[0.1, 0.5, 1.2, -0.3]]], np.float32)
-    assert np.array_equal(quantise(t, "rgba16float"), t.astype(np.float16).astype(np.float32))
-    assert quantise(t, "rgba8unorm").tolist() == [[[np.float32(26 / 255), np.float32(128 / 255), 1.0, 0.0]]]
+    assert np.array_equal(quantise(t, "rgba16float").levels[0], t.astype(np.float16).astype(np.float32))
+    assert quantise(t, "rgba8unorm").levels[0].tolist() == [[[np.float32(26 / 255), np.float32(128 / 255), 1.0, 0.0]]]
     assert quantise(t, "rgba32float") is t
+
+
+def test_every_mip_level_is_rounded_on_its_own() -> None:
+    """The runtimes upload `mip_chain(texture)` level by level, so the driver rounds each level;
+    filtering the rounded base is another image (it failed a parallax lane at --size 16)."""
+    rng = np.random.default_rng(7)
+    t = rng.random((8, 8, 4), dtype=np.float32)
+    q = quantise(t, "rgba16float")
+    chain = mip_chain(t)
+    assert len(q.levels) == len(chain) == 4
+    for got, level in zip(q.levels, chain, strict=True):
+        assert np.array_equal(got, level.astype(np.float16).astype(np.float32))
+    assert not np.array_equal(q.levels[2], mip_chain(t.astype(np.float16).astype(np.float32))[2])
 
 
 def test_backend_reads_its_format_from_the_driver_line() -> None:
