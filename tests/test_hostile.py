@@ -588,6 +588,8 @@ def test_interrupt_at_a_moment(tmp_path: Path, moment: str, require_tool) -> Non
             "variants -j 1 mid-build": ["variants", parallax, "-t", "glsl330", "--no-cache", "-j", "1", "-o",
                                         str(tmp_path / "out")]}[moment]
     env = {**os.environ, "PYTHONPATH": str(REPO)}
+    if moment == "variants -j 1 mid-build":  # validation in this process, glslang as processes: a child to see
+        env["SHADERKIT_GLSLANG"] = "process"
     p = subprocess.Popen([sys.executable, "-m", "shaderkit", *args], cwd=REPO, env=env, text=True,
                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True)
     lines: list[str] = []

@@ -185,10 +185,9 @@ def test_profile_mismatch_raises_like_validate_glsl() -> None:
     assert validate_glsl_batch([]) == []
 
 
+@pytest.mark.parametrize("mode", ["process"], indirect=True)  # only a process batch has output to attribute
 def test_unexplained_failure_falls_back_to_one_process_each(monkeypatch: pytest.MonkeyPatch, mode: str) -> None:
     # a batch whose output can't be attributed is redone job by job: same verdicts
-    if mode != "process":
-        pytest.skip("only processes batch output that needs attributing")
     monkeypatch.setattr(glslang, "_compile_many", lambda jobs: None)
     v = VERSIONS["glsl330"]
     found = validate_glsl_batch([GlslJob(frag(v, "a.py"), Stage.FRAGMENT, "glsl330"),
