@@ -19,6 +19,7 @@ from pathlib import Path
 
 import pytest
 from fuzz.bounded import MEGABYTES, SECONDS, Result, bounded
+from proc_tree import descendants
 
 from shaderkit.api import load, load_source
 from shaderkit.diagnostics import ShaderkitError
@@ -558,23 +559,6 @@ def test_concurrent_variant_builds_into_one_folder_leave_a_consistent_manifest(t
     assert _leftovers(tmp_path) == []
 
 
-def _children(root: int) -> int:
-    kids: dict[int, list[int]] = {}
-    for p in os.listdir("/proc"):
-        if p.isdigit():
-            try:
-                with open(f"/proc/{p}/stat") as f:
-                    kids.setdefault(int(f.read().rsplit(")", 1)[1].split()[1]), []).append(int(p))
-            except (OSError, ValueError, IndexError):
-                continue
-    n, todo = 0, list(kids.get(root, []))
-    while todo:
-        q = todo.pop()
-        n += 1
-        todo.extend(kids.get(q, []))
-    return n
-
-
 @pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="watches the process tree through /proc")
 @pytest.mark.parametrize("moment", ["check while glslang runs", "crossval after its first row",
                                     "variants while its workers validate", "variants -j 1 mid-build"])
@@ -599,7 +583,7 @@ def test_interrupt_at_a_moment(tmp_path: Path, moment: str, require_tool) -> Non
     while p.poll() is None and time.monotonic() < deadline:
         if moment.startswith("crossval") and any(line.startswith("parallax") for line in lines):
             break  # (a row: past the header, in the runs)
-        if not moment.startswith("crossval") and _children(p.pid) >= 1:
+        if not moment.startswith("crossval") and descendants(p.pid) >= 1:
             break
         time.sleep(0.02)
     time.sleep(0.2)

@@ -20,6 +20,7 @@ import time
 from pathlib import Path
 
 import pytest
+from proc_tree import descendants
 
 REPO = Path(__file__).resolve().parents[2]
 pytestmark = pytest.mark.skipif(not hasattr(os, "killpg") or not Path("/proc/self/stat").exists(),
@@ -31,24 +32,6 @@ def start(*args: str) -> subprocess.Popen:
     # a session of its own: the SIGINT goes to its group, as a terminal's Ctrl-C does
     return subprocess.Popen([sys.executable, "-m", "shaderkit", *args], cwd=REPO, env=env, text=True,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True)
-
-
-def descendants(root: int) -> int:
-    kids: dict[int, list[int]] = {}
-    for p in os.listdir("/proc"):
-        if p.isdigit():
-            try:
-                with open(f"/proc/{p}/stat") as f:
-                    ppid = int(f.read().rsplit(")", 1)[1].split()[1])
-            except (OSError, ValueError, IndexError):
-                continue
-            kids.setdefault(ppid, []).append(int(p))
-    n, todo = 0, list(kids.get(root, []))
-    while todo:
-        q = todo.pop()
-        n += 1
-        todo.extend(kids.get(q, []))
-    return n
 
 
 def interrupt(p: subprocess.Popen) -> tuple[int, str]:

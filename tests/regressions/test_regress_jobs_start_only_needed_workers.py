@@ -10,13 +10,13 @@ What must hold: no more worker processes than validation tasks, and no more than
 
 from __future__ import annotations
 
-import os
 import subprocess
 import sys
 import time
 from pathlib import Path
 
 import pytest
+from proc_tree import descendants
 
 from shaderkit.variants.build import WORKER_MEMORY, EffectSource, build_variants, memory_cap
 
@@ -39,24 +39,6 @@ def test_the_worker_count_is_capped_by_memory() -> None:
     assert memory_cap(3, available=1000 * WORKER_MEMORY) == 3
 
 
-def _descendants(root: int) -> int:
-    kids: dict[int, list[int]] = {}
-    for p in os.listdir("/proc"):
-        if p.isdigit():
-            try:
-                with open(f"/proc/{p}/stat") as f:
-                    ppid = int(f.read().rsplit(")", 1)[1].split()[1])
-            except (OSError, ValueError, IndexError):
-                continue
-            kids.setdefault(ppid, []).append(int(p))
-    n, todo = 0, list(kids.get(root, []))
-    while todo:
-        q = todo.pop()
-        n += 1
-        todo.extend(kids.get(q, []))
-    return n
-
-
 @pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="counts processes through /proc")
 def test_the_command_line_with_j_64_runs_a_handful_of_processes(tmp_path: Path, require_tool) -> None:
     require_tool("glslangValidator")
@@ -66,7 +48,7 @@ def test_the_command_line_with_j_64_runs_a_handful_of_processes(tmp_path: Path, 
     peak = 0
     deadline = time.monotonic() + 120
     while p.poll() is None and time.monotonic() < deadline:
-        peak = max(peak, _descendants(p.pid))
+        peak = max(peak, descendants(p.pid))
         time.sleep(0.01)
     _, err = p.communicate(timeout=60)
     assert p.returncode == 0, err
